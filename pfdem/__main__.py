@@ -1,0 +1,3 @@
+from pfdem.cli import main
+
+raise SystemExit(main())

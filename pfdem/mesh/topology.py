@@ -1,0 +1,77 @@
+"""Edges of a triangle mesh and their classification: the cohesive faces and the boundary.
+
+Pure numpy, no PETSc: each function states the rule it applies.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+#: Edge kinds. The first two are the cohesive faces (values of the `kind` output field).
+INTRAGRANULAR, GRAIN_BOUNDARY, BOREHOLE, OUTER = 0, 1, 2, 3
+KIND_NAMES = {INTRAGRANULAR: "intragranular", GRAIN_BOUNDARY: "grain_boundary", BOREHOLE: "borehole", OUTER: "outer"}
+
+#: Local edge k of a triangle joins local vertices LOCAL_EDGES[k].
+LOCAL_EDGES = np.array([[0, 1], [1, 2], [2, 0]])
+
+
+def edges_of(cells: np.ndarray):
+    """Unique edges (sorted vertex pairs), each cell's three edge ids, and each edge's cells.
+
+    ``edge_cells[e] = (c0, c1)`` with ``c1 = -1`` on the boundary; ``c0 < c1`` otherwise.
+    """
+    local = cells[:, LOCAL_EDGES].reshape(-1, 2)
+    edges, inverse = np.unique(np.sort(local, axis=1), axis=0, return_inverse=True)
+    inverse = inverse.ravel()
+    cell_edges = inverse.reshape(-1, 3)
+    count = np.bincount(inverse, minlength=len(edges))
+    if count.max() > 2:
+        raise ValueError("an edge is shared by more than two triangles: the mesh is not a manifold")
+    order = np.argsort(inverse, kind="stable")
+    owner = order // 3
+    start = np.concatenate([[0], np.cumsum(count)])
+    edge_cells = np.full((len(edges), 2), -1, np.int64)
+    edge_cells[:, 0] = owner[start[:-1]]
+    two = count == 2
+    edge_cells[two, 1] = owner[start[:-1][two] + 1]
+    return edges, cell_edges, edge_cells
+
+
+def classify_edges(points, edges, edge_cells, cell_grain, centre, inner_radius, tol) -> np.ndarray:
+    """Kind of each edge.
+
+    Interior edges: GRAIN_BOUNDARY when the two cells belong to different grains,
+    else INTRAGRANULAR. Boundary edges: BOREHOLE when both ends lie on the borehole
+    circle (|r - a| < tol), else OUTER.
+    """
+    kind = np.empty(len(edges), np.int8)
+    inner = edge_cells[:, 1] >= 0
+    c0, c1 = edge_cells[inner, 0], edge_cells[inner, 1]
+    kind[inner] = np.where(cell_grain[c0] != cell_grain[c1], GRAIN_BOUNDARY, INTRAGRANULAR)
+    r = np.linalg.norm(points[edges[~inner]] - np.asarray(centre), axis=2)
+    on_hole = (np.abs(r - inner_radius) < tol).all(1) if inner_radius > 0 else np.zeros(len(r), bool)
+    kind[~inner] = np.where(on_hole, BOREHOLE, OUTER)
+    return kind
+
+
+def angles(points: np.ndarray, cells: np.ndarray) -> np.ndarray:
+    """The three interior angles of every triangle, degrees (c, 3)."""
+    xy = points[cells]
+    out = np.empty(cells.shape)
+    for k in range(3):
+        u = xy[:, (k + 1) % 3] - xy[:, k]
+        v = xy[:, (k + 2) % 3] - xy[:, k]
+        cos = (u * v).sum(1) / (np.linalg.norm(u, axis=1) * np.linalg.norm(v, axis=1))
+        out[:, k] = np.degrees(np.arccos(np.clip(cos, -1, 1)))
+    return out
+
+
+def dual_graph(edge_cells: np.ndarray, ncells: int):
+    """CSR adjacency (xadj, adjncy) of cells sharing an edge: the graph METIS partitions."""
+    inner = edge_cells[edge_cells[:, 1] >= 0]
+    a = np.concatenate([inner[:, 0], inner[:, 1]])
+    b = np.concatenate([inner[:, 1], inner[:, 0]])
+    order = np.lexsort([b, a])
+    a, b = a[order], b[order]
+    xadj = np.concatenate([[0], np.cumsum(np.bincount(a, minlength=ncells))])
+    return xadj.astype(np.int64), b.astype(np.int64)

@@ -1,0 +1,42 @@
+"""Grains: tessellation (Laguerre), mineral assignment, import of Neper/gmsh files, cut to the specimen."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from pfdem.microstructure.tessellation import Tessellation, voronoi_polycrystal
+
+
+def make_microstructure(scene) -> Tessellation:
+    """The grains of ``microstructure.box`` (or of the file) for a scene, minerals assigned.
+
+    ``homogeneous``: one grain covering the box; its material is the area-weighted mean.
+    """
+    ms, g = scene.microstructure, scene.geometry
+    centre = np.asarray(g.center, float)
+    fractions = [m.area_fraction for m in scene.minerals]
+    if ms.kind == "file":
+        from pfdem.microstructure.readers import read_microstructure
+        from pfdem.scene.validate import resolve_path
+
+        return read_microstructure(resolve_path(scene, ms.file), scene)
+    half = np.asarray(ms.box, float) / 2
+    lo, hi = centre - half, centre + half
+    if ms.kind == "homogeneous":
+        corners = np.array([[lo[0], lo[1]], [hi[0], lo[1]], [hi[0], hi[1]], [lo[0], hi[1]]])
+        return Tessellation(corners, [np.arange(4)], np.zeros(1, int), lo, hi)
+    diameters = [m.grain_size for m in scene.minerals]
+    return voronoi_polycrystal(fractions, diameters, lo, hi, scene.seed, min_edge=0.5 * g.h_inner)
+
+
+def assign_minerals(areas: np.ndarray, fractions, seed: int) -> np.ndarray:
+    """Minerals for grains of given areas: in a seeded random order, each grain goes to the
+    mineral furthest below its area share, so the fractions hold to about one grain's area."""
+    rng = np.random.default_rng(seed)
+    need = np.asarray(fractions, float) * areas.sum()
+    mineral = np.empty(len(areas), int)
+    for i in rng.permutation(len(areas)):
+        m = int(np.argmax(need))
+        mineral[i] = m
+        need[m] -= areas[i]
+    return mineral
