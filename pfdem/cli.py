@@ -1,0 +1,150 @@
+"""The pfdem command line: argument parsing only; maps errors to exit statuses.
+
+Exit status: 0 success, 2 bad scene or command line, 3 numerical instability,
+1 anything else. PETSc options go after ``--``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+from pfdem import __version__
+from pfdem.errors import PfdemError, SceneError
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse that raises SceneError (exit 2, one line) instead of printing usage and exiting."""
+
+    def error(self, message: str):
+        raise SceneError(f"{self.prog}: {message}")
+
+
+def parser() -> argparse.ArgumentParser:
+    p = Parser(prog="pfdem", description="Finite-discrete element simulation of blasting in polycrystalline rock.")
+    p.add_argument("--version", action="version", version=f"pfdem {__version__}")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
+
+    def scene_command(name: str, help_text: str, output: bool):
+        c = sub.add_parser(name, help=help_text)
+        c.add_argument("scene", help="scene file (.toml) or preset name")
+        c.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                       help="override one scene value, e.g. --set geometry.h_inner=0.4e-3 (repeatable)")
+        c.add_argument("-q", "--quiet", action="store_true", help="print only errors")
+        if output:
+            c.add_argument("-o", "--output", required=True, metavar="OUT", help="output folder")
+        return c
+
+    scene_command("scene", "print the fully resolved scene as TOML", output=False)
+    mesh = scene_command("mesh", "build and partition the mesh; write OUT/mesh.xdmf", output=True)
+    mesh.add_argument("--partitioner", default="metis", help="metis (default) | ptscotch | simple")
+    return p
+
+
+def split_petsc_args(argv: list[str]) -> tuple[list[str], list[str]]:
+    if "--" in argv:
+        i = argv.index("--")
+        return argv[:i], argv[i + 1 :]
+    return argv, []
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    ours, petsc_args = split_petsc_args(argv)
+    rank = mpi_rank()
+    try:
+        args = parser().parse_args(ours)
+        if args.command is None:
+            parser().print_help()
+            return 2
+        return COMMANDS[args.command](args, petsc_args)
+    except PfdemError as exc:
+        if rank == 0:
+            print(f"pfdem: error: {exc}", file=sys.stderr)
+        return exc.exit_code
+    except KeyboardInterrupt:
+        return 130
+
+
+def mpi_rank() -> int:
+    """This process's rank when started by mpirun, without initialising MPI for serial commands."""
+    import os
+
+    for var in ("OMPI_COMM_WORLD_RANK", "PMI_RANK", "PMIX_RANK"):
+        if var in os.environ:
+            return int(os.environ[var])
+    return 0
+
+
+def init_petsc(petsc_args: list[str]):
+    import petsc4py
+
+    petsc4py.init(["pfdem"] + petsc_args)
+    from mpi4py import MPI
+
+    return MPI.COMM_WORLD
+
+
+def cmd_scene(args, petsc_args) -> int:
+    from pfdem.scene import load_scene, scene_to_toml, warnings
+
+    scene = load_scene(args.scene, args.overrides)
+    if mpi_rank() == 0:
+        for w in warnings(scene):
+            print(f"pfdem: warning: {w}", file=sys.stderr)
+        sys.stdout.write(scene_to_toml(scene))
+    return 0
+
+
+def cmd_mesh(args, petsc_args) -> int:
+    from pfdem.scene import load_scene, scene_to_toml, warnings
+    from pfdem.partition import PARTITIONERS
+
+    scene = load_scene(args.scene, args.overrides)
+    if args.partitioner not in PARTITIONERS:
+        raise SceneError(f"--partitioner = \"{args.partitioner}\": expected one of {', '.join(PARTITIONERS)}")
+    comm = init_petsc(petsc_args)
+    say = (lambda *a: print(*a, flush=True)) if comm.rank == 0 and not args.quiet else (lambda *a: None)
+    if comm.rank == 0:
+        for w in warnings(scene):
+            print(f"pfdem: warning: {w}", file=sys.stderr)
+    from pfdem.mesh import build_mesh
+    from pfdem.output.xdmf import write_mesh
+    from pfdem.partition import distribute
+    from pfdem.stats import mesh_statistics, partition_statistics
+
+    t0 = time.perf_counter()
+    mesh, error = None, None
+    if comm.rank == 0:
+        try:
+            mesh = build_mesh(scene)
+        except PfdemError as exc:
+            error = exc
+    error = comm.bcast(error, root=0)
+    if error is not None:
+        raise error
+    t_mesh = time.perf_counter() - t0
+    part = distribute(mesh, comm, args.partitioner)
+    t_part = time.perf_counter() - t0 - t_mesh
+    out = Path(args.output)
+    if comm.rank == 0:
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "scene.toml").write_text(scene_to_toml(scene))
+    comm.Barrier()
+    xdmf = write_mesh(out, part, comm)
+    lines = partition_statistics(part, comm)
+    if comm.rank == 0:
+        say(f"pfdem {__version__}: mesh of scene '{scene.name}' on {comm.size} rank(s)")
+        for line in mesh_statistics(mesh) + lines:
+            say("  " + line)
+        say(f"  time: mesh {t_mesh:.2f} s, partition + distribute {t_part:.2f} s")
+        say(f"  wrote {xdmf} (open in ParaView; cell fields grain, mineral, rank)")
+    return 0
+
+
+COMMANDS = {"scene": cmd_scene, "mesh": cmd_mesh}
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,91 @@
+"""Parallel HDF5 + XDMF writing of per-cell-node triangle grids (the FDEM layout).
+
+Every triangle has its own three nodes, so each rank writes the rows of its owned
+cells at its offset (an exclusive prefix sum of the owned counts) and no rank ever
+holds the whole mesh. The XDMF file is written by rank 0 to a temporary name and
+renamed, so a reader never sees half a file.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+
+
+def open_h5(path: Path, comm):
+    """An h5py file for writing, with the MPI-IO driver when there is more than one rank."""
+    import h5py
+
+    if comm.size > 1:
+        if not h5py.get_config().mpi:
+            from pfdem.errors import PfdemError
+
+            raise PfdemError("h5py was built without MPI: install the MPI build (Debian: python3-h5py-mpi)")
+        return h5py.File(path, "w", driver="mpio", comm=comm)
+    return h5py.File(path, "w")
+
+
+def offsets(comm, count: int) -> tuple[int, int]:
+    """(first row of this rank, total rows) for ``count`` rows per rank."""
+    from mpi4py import MPI
+
+    start = comm.exscan(count, op=MPI.SUM) if comm.size > 1 else 0
+    total = comm.allreduce(count, op=MPI.SUM) if comm.size > 1 else count
+    return (start or 0), total
+
+
+def write_mesh(out: Path, partition, comm, name: str = "mesh") -> Path:
+    """``OUT/mesh.h5`` + ``OUT/mesh.xdmf``: owned triangles with cell fields grain, mineral, rank, cell_id."""
+    owned = partition.owned_cells
+    order = owned[np.argsort(partition.cell_id[owned])]
+    n = len(order)
+    start, total = offsets(comm, n)
+    h5path = out / f"{name}.h5"
+    fields = {
+        "grain": partition.cell_grain[order].astype(np.int32),
+        "mineral": partition.cell_mineral[order].astype(np.int32),
+        "rank": np.full(n, comm.rank, np.int32),
+        "cell_id": partition.cell_id[order].astype(np.int32),
+    }
+    with open_h5(h5path, comm) as f:
+        geometry = f.create_dataset("geometry", (3 * total, 2), dtype="f8")
+        topology = f.create_dataset("topology", (total, 3), dtype="i4")
+        geometry[3 * start : 3 * (start + n)] = partition.cell_xy[order].reshape(-1, 2)
+        topology[start : start + n] = (3 * start + np.arange(3 * n, dtype=np.int32)).reshape(-1, 3)
+        for key, value in fields.items():
+            f.create_dataset(key, (total,), dtype="i4")[start : start + n] = value
+        f.attrs["materials"] = ",".join(partition.materials)
+    xdmf = out / f"{name}.xdmf"
+    if comm.rank == 0:
+        write_xdmf(xdmf, h5path.name, total, list(fields))
+    comm.Barrier()
+    return xdmf
+
+
+def write_xdmf(path: Path, h5name: str, cells: int, cell_fields: list[str]) -> None:
+    attributes = "".join(
+        f'''      <Attribute Name="{k}" AttributeType="Scalar" Center="Cell">
+        <DataItem Dimensions="{cells}" NumberType="Int" Precision="4" Format="HDF">{h5name}:/{k}</DataItem>
+      </Attribute>
+'''
+        for k in cell_fields
+    )
+    text = f'''<?xml version="1.0"?>
+<Xdmf Version="3.0">
+  <Domain>
+    <Grid Name="mesh" GridType="Uniform">
+      <Topology TopologyType="Triangle" NumberOfElements="{cells}">
+        <DataItem Dimensions="{cells} 3" NumberType="Int" Precision="4" Format="HDF">{h5name}:/topology</DataItem>
+      </Topology>
+      <Geometry GeometryType="XY">
+        <DataItem Dimensions="{3 * cells} 2" NumberType="Float" Precision="8" Format="HDF">{h5name}:/geometry</DataItem>
+      </Geometry>
+{attributes}    </Grid>
+  </Domain>
+</Xdmf>
+'''
+    tmp = path.with_suffix(".xdmf.tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)

@@ -1,0 +1,211 @@
+"""The mesh as a PETSc DMPlex, partitioned (METIS by default) and distributed with ghosts.
+
+Rank 0 builds the serial :class:`~pfdem.mesh.Mesh` (gmsh is serial) and the DMPlex
+from it; the cell dual graph goes to METIS (pymetis), whose parts enter PETSc
+through the shell partitioner, and ``DMPlex.distribute(overlap=1)`` moves cells,
+edges, vertices and labels to their ranks with one layer of ghost cells (all cells
+that share a vertex with an owned cell: every cohesive edge of an owned cell then
+has both its cells on the rank).
+
+Labels on the DMPlex (the solver's cohesive faces and boundaries):
+
+* ``grain``, ``mineral`` on cells;
+* ``interface`` on interior edges: 0 intragranular, 1 grain boundary;
+* ``boundary`` on boundary edges: 2 borehole wall, 3 outer boundary.
+
+Per local point, the migration star forest also carries the point's serial
+number (``cell_id``/``edge_id``), so that results on any number of ranks can be
+compared cell by cell and edge by edge.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from pfdem.errors import SceneError
+from pfdem.mesh import Mesh
+from pfdem.mesh.topology import BOREHOLE, GRAIN_BOUNDARY, INTRAGRANULAR, OUTER, dual_graph
+
+PARTITIONERS = ("metis", "ptscotch", "simple")
+
+
+def petsc():
+    from petsc4py import PETSc
+
+    return PETSc
+
+
+def metis_parts(mesh: Mesh, nparts: int) -> np.ndarray:
+    """METIS k-way partition of the cell dual graph (cells adjacent through an edge)."""
+    import pymetis
+
+    xadj, adjncy = dual_graph(mesh.edge_cells, len(mesh.cells))
+    _, parts = pymetis.part_graph(nparts, xadj=xadj, adjncy=adjncy)
+    return np.asarray(parts, dtype=np.int64)
+
+
+def serial_plex(mesh: Mesh | None, comm):
+    """The DMPlex of the whole mesh on rank 0 (empty elsewhere), with labels.
+
+    Returns the DM and, on rank 0, the DMPlex point number of every mesh edge.
+    """
+    PETSc = petsc()
+    if comm.rank == 0:
+        cells, coords = mesh.cells.astype(PETSc.IntType), mesh.points
+    else:
+        cells, coords = np.zeros((0, 3), PETSc.IntType), np.zeros((0, 2))
+    dm = PETSc.DMPlex().createFromCellList(2, cells, coords, interpolate=True, comm=comm)
+    dm.setName("mesh")
+    for name in ("grain", "mineral", "interface", "boundary"):
+        dm.createLabel(name)
+    edge_point = None
+    if comm.rank == 0:
+        # Triangle c has cone (edges v0v1, v1v2, v2v0), the order of mesh.cell_edges[c].
+        edge_point = np.empty(len(mesh.edges), np.int64)
+        cone = np.array([dm.getCone(c) for c in range(len(mesh.cells))], np.int64)
+        edge_point[mesh.cell_edges.ravel()] = cone.ravel()
+        set_label(dm, "grain", np.arange(len(mesh.cells)), mesh.cell_grain)
+        set_label(dm, "mineral", np.arange(len(mesh.cells)), mesh.cell_mineral)
+        inner = np.isin(mesh.edge_kind, (INTRAGRANULAR, GRAIN_BOUNDARY))
+        set_label(dm, "interface", edge_point[inner], mesh.edge_kind[inner])
+        set_label(dm, "boundary", edge_point[~inner], mesh.edge_kind[~inner])
+    return dm, edge_point
+
+
+def set_label(dm, name: str, points: np.ndarray, values: np.ndarray) -> None:
+    PETSc = petsc()
+    label = dm.getLabel(name)
+    for v in np.unique(values):
+        label.setStratumIS(int(v), PETSc.IS().createGeneral(np.sort(points[values == v]).astype(PETSc.IntType), comm=PETSc.COMM_SELF))
+
+
+@dataclass
+class Partition:
+    """One rank's share of the distributed mesh.
+
+    Local cells are DMPlex points ``0 .. ncells-1``. ``cell_xy[c]`` holds the three
+    vertex coordinates of local cell c (per-cell nodes, the FDEM layout); ``owned``
+    marks the cells this rank steps (the others are ghosts).
+    """
+
+    dm: object
+    comm: object
+    cell_id: np.ndarray
+    cell_grain: np.ndarray
+    cell_mineral: np.ndarray
+    cell_xy: np.ndarray
+    owned: np.ndarray
+    edge_id: np.ndarray
+    edge_kind: np.ndarray
+    edge_cut: int
+    materials: list[str]
+
+    @property
+    def owned_cells(self) -> np.ndarray:
+        return np.flatnonzero(self.owned)
+
+
+def distribute(mesh: Mesh | None, comm, partitioner: str = "metis") -> Partition:
+    """Build, partition and distribute the DMPlex; ``mesh`` is needed on rank 0 only."""
+    PETSc = petsc()
+    if partitioner not in PARTITIONERS:
+        raise SceneError(f"--partitioner = \"{partitioner}\": expected one of {', '.join(PARTITIONERS)}")
+    dm, edge_point = serial_plex(mesh, comm)
+    payload_int, payload_xy = point_payload(dm, mesh, edge_point, comm)
+    edge_cut = 0
+    if comm.size > 1:
+        part = dm.getPartitioner()
+        if partitioner == "metis":
+            part.setType(PETSc.Partitioner.Type.SHELL)
+            if comm.rank == 0:
+                parts = metis_parts(mesh, comm.size)
+                sizes = np.bincount(parts, minlength=comm.size).astype(PETSc.IntType)
+                points = np.argsort(parts, kind="stable").astype(PETSc.IntType)
+            else:
+                sizes, points = np.zeros(comm.size, PETSc.IntType), np.zeros(0, PETSc.IntType)
+            part.setShellPartition(comm.size, sizes, points)
+        else:
+            part.setType(PETSc.Partitioner.Type.PTSCOTCH if partitioner == "ptscotch" else PETSc.Partitioner.Type.SIMPLE)
+        migration = dm.distribute(overlap=1)
+        payload_int, payload_xy = migrate(migration, dm, payload_int, payload_xy)
+    cstart, cend = dm.getHeightStratum(0)
+    estart, eend = dm.getHeightStratum(1)
+    owned = np.ones(cend - cstart, bool)
+    leaves = ghost_points(dm, comm)
+    owned[leaves[(leaves >= cstart) & (leaves < cend)] - cstart] = False
+    if comm.size > 1:
+        edge_cut = count_edge_cut(dm, owned, estart, eend, comm)
+    cells = slice(cstart, cend)
+    edges = slice(estart, eend)
+    materials = comm.bcast(mesh.materials if comm.rank == 0 else None, root=0)
+    return Partition(
+        dm=dm,
+        comm=comm,
+        cell_id=payload_int[cells, 0].copy(),
+        cell_grain=payload_int[cells, 1].copy(),
+        cell_mineral=payload_int[cells, 2].copy(),
+        cell_xy=payload_xy[cells].reshape(-1, 3, 2).copy(),
+        owned=owned,
+        edge_id=payload_int[edges, 0].copy(),
+        edge_kind=payload_int[edges, 1].copy(),
+        edge_cut=edge_cut,
+        materials=materials,
+    )
+
+
+def point_payload(dm, mesh: Mesh | None, edge_point, comm):
+    """Per DMPlex point on rank 0: (serial id, grain or edge kind, mineral) and the cell's 3 vertex coordinates."""
+    pstart, pend = dm.getChart()
+    ints = np.full((pend - pstart, 3), -1, np.int32)
+    xy = np.zeros((pend - pstart, 6))
+    if comm.rank == 0:
+        n = len(mesh.cells)
+        ints[:n, 0] = np.arange(n)
+        ints[:n, 1] = mesh.cell_grain
+        ints[:n, 2] = mesh.cell_mineral
+        xy[:n] = mesh.points[mesh.cells].reshape(n, 6)
+        ints[edge_point, 0] = np.arange(len(mesh.edges))
+        ints[edge_point, 1] = mesh.edge_kind
+    return ints, xy
+
+
+def migrate(sf, dm, ints: np.ndarray, xy: np.ndarray):
+    """Move per-point data along the migration star forest (roots: serial points on rank 0)."""
+    from mpi4py import MPI
+
+    pstart, pend = dm.getChart()
+    new_ints = np.full((pend - pstart, ints.shape[1]), -1, np.int32)
+    new_xy = np.zeros((pend - pstart, xy.shape[1]))
+    for old, new, base in ((ints, new_ints, MPI.INT), (xy, new_xy, MPI.DOUBLE)):
+        unit = base.Create_contiguous(old.shape[1]).Commit()
+        sf.bcastBegin(unit, old.ravel(), new.ravel(), MPI.REPLACE)
+        sf.bcastEnd(unit, old.ravel(), new.ravel(), MPI.REPLACE)
+        unit.Free()
+    return new_ints, new_xy
+
+
+def ghost_points(dm, comm) -> np.ndarray:
+    """Local DMPlex points owned by another rank: the leaves of the point star forest."""
+    if comm.size == 1:
+        return np.zeros(0, np.int64)
+    _, leaves, _ = dm.getPointSF().getGraph()
+    return np.asarray(leaves, np.int64)
+
+
+def count_edge_cut(dm, owned, estart, eend, comm) -> int:
+    """Interior edges whose two cells are owned by different ranks (each counted once)."""
+    from mpi4py import MPI
+
+    leaves = ghost_points(dm, comm)
+    ghost_edge = np.zeros(eend - estart, bool)
+    ghost_edge[leaves[(leaves >= estart) & (leaves < eend)] - estart] = True
+    local = 0
+    for e in range(estart, eend):
+        if ghost_edge[e - estart]:
+            continue
+        support = dm.getSupport(e)
+        if len(support) == 2 and owned[support[0]] != owned[support[1]]:
+            local += 1
+    return comm.allreduce(local, op=MPI.SUM)

@@ -1,0 +1,36 @@
+"""Mesh and partition statistics, as the lines ``pfdem mesh`` prints."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from pfdem.mesh import BOREHOLE, GRAIN_BOUNDARY, INTRAGRANULAR, OUTER, Mesh
+from pfdem.mesh.topology import angles
+
+
+def mesh_statistics(mesh: Mesh) -> list[str]:
+    lengths = mesh.edge_lengths()
+    grains = ", ".join(f"{k} {v}" for k, v in mesh.grains_per_material().items())
+    return [
+        f"grains: {grains}",
+        f"cells: {len(mesh.cells)} triangles, {len(mesh.points)} vertices ({3 * len(mesh.cells)} per-cell nodes)",
+        f"cohesive edges: intragranular {mesh.count(INTRAGRANULAR)}, grain boundary {mesh.count(GRAIN_BOUNDARY)}",
+        f"boundary edges: borehole {mesh.count(BOREHOLE)}, outer {mesh.count(OUTER)}",
+        f"element size (edge length): {lengths.min():.4g} .. {lengths.max():.4g} m",
+        f"minimum angle: {angles(mesh.points, mesh.cells).min():.2f} deg",
+    ]
+
+
+def partition_statistics(part, comm) -> list[str]:
+    """Per-rank owned and ghost cells and the edge cut (collective)."""
+    owned = int(part.owned.sum())
+    ghost = int((~part.owned).sum())
+    rows = comm.gather((owned, ghost), root=0)
+    if comm.rank != 0:
+        return []
+    total = sum(r[0] for r in rows)
+    lines = [f"rank {r}: {o} owned cells ({o / total:.1%}), {g} ghost cells" for r, (o, g) in enumerate(rows)]
+    if comm.size > 1:
+        imbalance = max(r[0] for r in rows) / (total / comm.size) - 1
+        lines.append(f"partition: {comm.size} parts, edge cut {part.edge_cut}, imbalance {imbalance:.1%}")
+    return lines
