@@ -42,7 +42,10 @@ def metis_parts(mesh: Mesh, nparts: int) -> np.ndarray:
     import pymetis
 
     xadj, adjncy = dual_graph(mesh.edge_cells, len(mesh.cells))
-    _, parts = pymetis.part_graph(nparts, xadj=xadj, adjncy=adjncy)
+    if hasattr(pymetis, "CSRAdjacency"):  # pymetis >= 2025
+        _, parts = pymetis.part_graph(nparts, adjacency=pymetis.CSRAdjacency(xadj, adjncy))
+    else:
+        _, parts = pymetis.part_graph(nparts, xadj=xadj, adjncy=adjncy)
     return np.asarray(parts, dtype=np.int64)
 
 

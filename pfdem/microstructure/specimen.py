@@ -116,7 +116,7 @@ def clear_circles(vertices: np.ndarray, grains: list[np.ndarray], geometry) -> t
             t = np.clip(((np.asarray(c.centre) - a) * seg).sum(1) / (seg * seg).sum(1), 0, 1)
             closest = a + t[:, None] * seg
             dc = c.signed_depth(closest, inside)
-            graze = (da > 0) & (db > 0) & (dc < 0.999 * depth) & (t > 0) & (t < 1)
+            graze = (da > 0) & (db > 0) & (dc < 0.5 * depth) & (t > 0) & (t < 1)
             if not graze.any():
                 break
             for (i, j), p in zip(pairs[graze], closest[graze]):

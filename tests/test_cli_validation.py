@@ -1,0 +1,48 @@
+"""Every bad input reaches the user as one line naming the key, exit status 2, nothing written."""
+
+import pytest
+
+from conftest import run_pfdem
+
+BAD = [
+    (["--set", "geometry.inner_radus=1e-3"], "geometry.inner_radius"),
+    (["--set", "geometry.h_inner=abc"], "geometry.h_inner"),
+    (["--set", "geometry.h_inner=-1e-3"], "geometry.h_inner"),
+    (["--set", "geometry.inner_radius=0.02"], "geometry.inner_radius"),
+    (["--set", "geometry.h_inner=2e-3"], "geometry.h_inner"),
+    (["--set", "minerals.0.area_fraction=0.6"], "minerals.area_fraction"),
+    (["--set", "minerals.1.poisson_ratio=0.5"], "minerals.1.poisson_ratio"),
+    (["--set", "microstructure.kind='file'", "--set", "microstructure.file='missing.tess'"], "microstructure.file"),
+    (["--set", "geometry.h_outer=0.02", "--set", "geometry.h_inner=0.01"], "geometry.h_outer"),
+    (["--set", "geometry.shape='hexagon'"], "geometry.shape"),
+    (["--set", "output.fields=['damage', 'heat']"], "output.fields"),
+    (["--set", "gauges.0.position=[0.5, 0]"], "gauges.0.position"),
+    (["--set", "seed=1.5"], "seed"),
+]
+
+
+@pytest.mark.parametrize("args,key", BAD, ids=[b[1] + str(i) for i, b in enumerate(BAD)])
+def test_bad_scene_value_exits_2_naming_the_key(tmp_path, args, key):
+    out = tmp_path / "out"
+    r = run_pfdem("mesh", "paper-baseline", "-o", str(out), *args)
+    assert r.returncode == 2, r.stderr
+    lines = [x for x in r.stderr.splitlines() if x.startswith("pfdem: error")]
+    assert len(lines) == 1 and key in lines[0], r.stderr
+    assert "Traceback" not in r.stderr
+    assert not out.exists()
+
+
+def test_bad_command_line_exits_2():
+    r = run_pfdem("mesh", "paper-baseline")
+    assert r.returncode == 2 and "Traceback" not in r.stderr and "-o" in r.stderr
+
+
+def test_unknown_scene_name_suggests_a_preset():
+    r = run_pfdem("scene", "paper-baseIine")
+    assert r.returncode == 2 and "paper-baseline" in r.stderr
+
+
+def test_scene_prints_resolved_toml():
+    r = run_pfdem("scene", "paper-baseline", "--set", "seed=3")
+    assert r.returncode == 0
+    assert "seed = 3" in r.stdout and "[interfaces.grain_boundary]" in r.stdout and "[[minerals]]" in r.stdout

@@ -1,0 +1,47 @@
+"""The polycrystal: grain counts, area fractions, sizes, reproducibility."""
+
+import numpy as np
+import pytest
+
+from pfdem.microstructure import make_microstructure
+from pfdem.microstructure.laguerre import power_diagram
+from pfdem.microstructure.tessellation import grain_counts
+from pfdem.scene import load_scene
+
+
+def test_power_cells_tile_the_box_and_equal_weights_give_voronoi():
+    rng = np.random.default_rng(0)
+    p = rng.random((50, 2))
+    d = power_diagram(p, np.zeros(50), [0, 0], [1, 1])
+    assert d.areas.sum() == pytest.approx(1.0, rel=1e-12)
+    # Each Voronoi centroid lies in its own cell: the nearest seed of the centroid is the seed.
+    nearest = np.argmin(((d.centroids[:, None] - p[None]) ** 2).sum(2), axis=1)
+    assert (nearest == np.arange(50)).all()
+
+
+def test_grain_areas_reproduce_fractions_and_sizes():
+    s = load_scene("paper-baseline")
+    t = make_microstructure(s)
+    areas, d = t.areas(), t.equivalent_diameters()
+    box = np.prod(s.microstructure.box)
+    assert areas.sum() == pytest.approx(box, rel=1e-9)
+    expected = grain_counts([0.65, 0.35], [4e-3, 5e-3], box)
+    for m, mineral in enumerate(s.minerals):
+        mine = t.mineral == m
+        assert mine.sum() == expected[m]
+        assert areas[mine].sum() / box == pytest.approx(mineral.area_fraction, abs=0.02 * mineral.area_fraction)
+        assert d[mine].mean() == pytest.approx(mineral.grain_size, rel=0.03)
+        # A spread of sizes, as in grain-growth morphologies, not identical cells.
+        assert 0.2 < d[mine].std() / d[mine].mean() < 0.5
+
+
+def test_same_seed_same_grains_other_seed_other_grains():
+    s1, s2 = load_scene("paper-baseline"), load_scene("paper-baseline", ["seed=2"])
+    a, b, c = make_microstructure(s1), make_microstructure(s1), make_microstructure(s2)
+    assert np.array_equal(a.vertices, b.vertices) and np.array_equal(a.mineral, b.mineral)
+    assert a.vertices.shape != c.vertices.shape or not np.allclose(a.vertices, c.vertices)
+
+
+def test_homogeneous_is_one_grain():
+    t = make_microstructure(load_scene("paper-homogeneous"))
+    assert len(t.grains) == 1
