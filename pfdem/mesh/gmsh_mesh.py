@@ -76,6 +76,9 @@ def mesh_pieces(pieces: list[Piece], geometry, circles: list[Circle], algorithm:
         xy[near] = c.project(xy[near])
         circle_of[near] = ci
 
+    drop_close_circle_points(graph, rings, circle_of, circles)
+    boundary_segments = [k for k, n in graph.segments.items() if n == 1]
+
     gmsh.initialize([], False)  # no user configuration files: the same mesh everywhere
     try:
         gmsh.option.setNumber("General.Terminal", 0)
@@ -126,6 +129,41 @@ def mesh_pieces(pieces: list[Piece], geometry, circles: list[Circle], algorithm:
     cells = cells.reshape(-1, 3).astype(np.int32)
     points = points[used]
     return points, cells_ccw(points, cells), owner
+
+
+def drop_close_circle_points(graph: Graph, rings: list, circle_of: np.ndarray, circles: list[Circle]) -> None:
+    """Remove circle points that only one piece uses and that sit closer than spacing/2 to a neighbour.
+
+    Such points are left where a sliver between two nearby crossings was merged away;
+    kept, their short chord would force a needle triangle. The removed point's two
+    chords become one chord of the same circle.
+    """
+    xy = np.asarray(graph.xy)
+    while True:
+        degree = np.zeros(len(xy), int)
+        for a, b in graph.segments:
+            degree[[a, b]] += 1
+        done = True
+        for loops in rings:
+            for ids in loops:
+                for k, v in enumerate(ids):
+                    u, w = ids[k - 1], ids[(k + 1) % len(ids)]
+                    c = circle_of[v]
+                    if c < 0 or degree[v] != 2 or circle_of[u] != c or circle_of[w] != c or len(ids) <= 3:
+                        continue
+                    seg_u, seg_w = (min(u, v), max(u, v)), (min(v, w), max(v, w))
+                    if graph.segments.get(seg_u) != 1 or graph.segments.get(seg_w) != 1:
+                        continue
+                    short = min(np.linalg.norm(xy[u] - xy[v]), np.linalg.norm(xy[w] - xy[v]))
+                    if short >= 0.5 * circles[c].spacing or np.linalg.norm(xy[u] - xy[w]) > 1.6 * circles[c].spacing:
+                        continue
+                    del graph.segments[seg_u], graph.segments[seg_w]
+                    graph.segments[(min(u, w), max(u, w))] = 1
+                    del ids[k]
+                    done = False
+                    break
+        if done:
+            return
 
 
 def signed_areas(points: np.ndarray, cells: np.ndarray) -> np.ndarray:

@@ -8,8 +8,8 @@ node lies on its circle to round-off.
 Three repairs, made on the tessellation before the cut, keep the mesh free of
 degenerate triangles (D = ``CLEARANCE * h``, h the element size at the circle):
 
-* a grain corner (triple junction) closer than D to a circle, on either side,
-  moves radially to depth D inside the specimen, and a grain boundary with both
+* a grain corner (triple junction) closer than D to a circle moves radially away
+  from it, on its own side, to distance D; a grain boundary with both
   ends in the specimen that passes closer than D (or dips into the borehole) gets
   a corner there that moves likewise: no sliver narrower than D is left between a
   grain boundary and the circle;
@@ -103,8 +103,9 @@ def clear_circles(vertices: np.ndarray, grains: list[np.ndarray], geometry) -> t
     for c, inside in zip(boundary_circles(geometry), circle_sides(geometry)):
         depth = CLEARANCE * c.spacing
         d = c.signed_depth(vertices, inside)
-        near = np.abs(d) < depth
-        vertices[near] = c.push(vertices[near], depth, inside)
+        for side in (1.0, -1.0):  # each corner moves away from the circle on its own side
+            near = (np.abs(d) < depth) & (np.sign(d) == side)
+            vertices[near] = c.push(vertices[near], side * depth, inside)
         # Grain boundaries whose two ends are in the specimen but which approach the borehole
         # (or dip into it): a corner at the point closest to its centre, moved to depth D.
         # (Inside a convex outer circle a side is never closer to it than its ends.)
@@ -173,10 +174,23 @@ def reroute_shallow_crossings(vertices, grains, c: Circle, inside: bool, depth: 
         tail = np.linspace(0.0, 1.0, 33)[1:-1, None] * (pb - mirror) + mirror
         if (c.signed_depth(tail, inside) >= 0).any():
             continue
+        others = np.array([k for k in range(len(pairs)) if not {pairs[k][0], pairs[k][1]} & {a, b}], int)
+        sa, sb = vertices[pairs[others, 0]], vertices[pairs[others, 1]]
+        if segments_cross(m, mirror, sa, sb).any() or segments_cross(mirror, pb, sa, sb).any():
+            continue
         km, kmm = len(vertices), len(vertices) + 1
         vertices = np.vstack([vertices, m, mirror])
         grains = [insert_chain(g, a, b, [km, kmm]) for g in grains]
     return vertices, grains
+
+
+def segments_cross(p: np.ndarray, q: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Does segment p-q properly cross each segment a-b? (strict orientation tests)"""
+
+    def orient(u, v, w):
+        return np.sign((v[..., 0] - u[..., 0]) * (w[..., 1] - u[..., 1]) - (v[..., 1] - u[..., 1]) * (w[..., 0] - u[..., 0]))
+
+    return (orient(p, q, a) * orient(p, q, b) < 0) & (orient(a, b, p) * orient(a, b, q) < 0)
 
 
 def insert_chain(grain: np.ndarray, a: int, b: int, chain: list[int]) -> np.ndarray:
