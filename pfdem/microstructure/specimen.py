@@ -10,7 +10,7 @@ degenerate triangles (D = ``CLEARANCE * h``, h the element size at the circle):
 
 * a grain corner (triple junction) closer than D to a circle moves radially away
   from it, on its own side, to distance D; a grain boundary with both
-  ends in the specimen that passes closer than D (or dips into the borehole) gets
+  ends in the specimen that passes closer than D/2 (or dips less than D into the borehole) gets
   a corner there that moves likewise: no sliver narrower than D is left between a
   grain boundary and the circle;
 * a grain boundary that crosses a circle at less than ``MIN_CROSSING_ANGLE`` is
@@ -117,7 +117,7 @@ def clear_circles(vertices: np.ndarray, grains: list[np.ndarray], geometry) -> t
             t = np.clip(((np.asarray(c.centre) - a) * seg).sum(1) / (seg * seg).sum(1), 0, 1)
             closest = a + t[:, None] * seg
             dc = c.signed_depth(closest, inside)
-            graze = (da > 0) & (db > 0) & (dc < 0.5 * depth) & (t > 0) & (t < 1)
+            graze = (da > 0) & (db > 0) & (dc > -depth) & (dc < 0.5 * depth) & (t > 0) & (t < 1)
             if not graze.any():
                 break
             for (i, j), p in zip(pairs[graze], closest[graze]):
