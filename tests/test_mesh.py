@@ -53,7 +53,7 @@ def test_element_sizes_are_graded_from_borehole_to_outside(baseline_mesh):
     assert np.median(lengths[m.edge_kind == OUTER]) == pytest.approx(g.h_outer, rel=0.25)
 
 
-# Over seeds 1-40, 38 meshes keep every angle above 10 degrees; seeds 9 and 23 reach 9.3 and 9.6
+# Over seeds 1-40, 39 meshes keep every angle above 10 degrees; seed 9 reaches 9.3
 # (docs/microstructure.md, "Known limits").
 @pytest.mark.parametrize("seed", [1, 2, 3, 4, 5, 6, 7, 8, 25, 30, 33, 37])
 def test_no_triangle_angle_below_10_degrees(seed):

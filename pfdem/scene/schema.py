@@ -178,3 +178,21 @@ class Scene:
 
     def mineral_index(self, name: str) -> int:
         return [m.name for m in self.minerals].index(name)
+
+
+def describe(cls: type = Scene, prefix: str = ""):
+    """(dotted key, default, allowed values, description) for every scene key, in file order."""
+    import dataclasses
+
+    for f in dataclasses.fields(cls):
+        if f.metadata.get("internal"):
+            continue
+        name = f"{prefix}{f.name}"
+        default = f.default_factory() if f.default_factory is not dataclasses.MISSING else f.default
+        if dataclasses.is_dataclass(default):
+            yield from describe(type(default), name + ".")
+        elif isinstance(default, list) and default and dataclasses.is_dataclass(default[0]):
+            yield from describe(type(default[0]), f"{name}[].")
+        else:
+            check = f.metadata.get("check")
+            yield name, default, check.allows if check is not None else "", f.metadata.get("doc", "")

@@ -1,0 +1,12 @@
+"""Print the scene-key table of docs/scene.md from the schema itself:
+
+    ./run python docs/make_scene_table.py
+"""
+
+from pfdem.scene.schema import describe
+
+print("| key | default | allowed | meaning |")
+print("| --- | --- | --- | --- |")
+for key, default, allowed, doc in describe():
+    shown = "(none)" if default is None else repr(list(default) if isinstance(default, tuple) else default)
+    print(f"| `{key}` | `{shown}` | {allowed} | {doc} |")

@@ -1,0 +1,1 @@
+"""Benchmarks (measurements, not tests): run them with ``./run python -m pfdem.bench.NAME``."""
