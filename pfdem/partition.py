@@ -133,6 +133,8 @@ def distribute(mesh: Mesh | None, comm, partitioner: str = "metis") -> Partition
             part.setType(PETSc.Partitioner.Type.PTSCOTCH if partitioner == "ptscotch" else PETSc.Partitioner.Type.SIMPLE)
         migration = dm.distribute(overlap=1)
         payload_int, payload_xy = migrate(migration, dm, payload_int, payload_xy)
+    dm.setOptionsPrefix("pfdem_")
+    dm.viewFromOptions("-dm_view")  # e.g. pfdem mesh SCENE -o OUT -- -pfdem_dm_view
     cstart, cend = dm.getHeightStratum(0)
     estart, eend = dm.getHeightStratum(1)
     owned = np.ones(cend - cstart, bool)

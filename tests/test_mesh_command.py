@@ -21,7 +21,8 @@ def test_mesh_command_writes_a_readable_mesh(tmp_path, ranks):
     assert len(owned) == ranks and sum(owned) == cells
     assert max(owned) <= 1.1 * cells / ranks
     if ranks == 2:
-        assert "edge cut" in r.stdout
+        assert int(re.search(r"edge cut (\d+)", r.stdout).group(1)) > 0
+        assert all(int(g) > 0 for g in re.findall(r"(\d+) ghost cells", r.stdout))
     m = meshio.read(out / "mesh.xdmf")
     assert len(m.cells_dict["triangle"]) == cells
     data = {k: np.concatenate(v) for k, v in m.cell_data.items()}
