@@ -40,6 +40,9 @@ def parser() -> argparse.ArgumentParser:
     scene_command("scene", "print the fully resolved scene as TOML", output=False)
     mesh = scene_command("mesh", "build and partition the mesh; write OUT/mesh.xdmf", output=True)
     mesh.add_argument("--partitioner", default="metis", help="metis (default) | ptscotch | simple")
+    run = scene_command("run", "run one simulation; write the fields, histories and summary to OUT", output=True)
+    run.epilog = "exit status 3: the simulation became numerically unstable"
+    run.add_argument("--partitioner", default="metis", help="metis (default) | ptscotch | simple")
     return p
 
 
@@ -66,6 +69,15 @@ def main(argv: list[str] | None = None) -> int:
         return exc.exit_code
     except KeyboardInterrupt:
         return 130
+    except Exception:
+        # A bug on one rank must not leave the others waiting in a collective: abort them all.
+        if "mpi4py.MPI" in sys.modules and sys.modules["mpi4py.MPI"].COMM_WORLD.size > 1:
+            import traceback
+
+            traceback.print_exc()
+            sys.stderr.flush()
+            sys.modules["mpi4py.MPI"].COMM_WORLD.Abort(1)
+        raise
 
 
 def mpi_rank() -> int:
@@ -92,28 +104,26 @@ def cmd_scene(args, petsc_args) -> int:
 
     scene = load_scene(args.scene, args.overrides)
     if mpi_rank() == 0:
-        for w in warnings(scene):
+        for w in ([] if args.quiet else warnings(scene)):
             print(f"pfdem: warning: {w}", file=sys.stderr)
         sys.stdout.write(scene_to_toml(scene))
     return 0
 
 
-def cmd_mesh(args, petsc_args) -> int:
-    from pfdem.scene import load_scene, scene_to_toml, warnings
+def prepare(args, petsc_args):
+    """Scene, communicator, mesh (rank 0) and its distribution: what mesh and run share."""
     from pfdem.partition import PARTITIONERS
+    from pfdem.scene import load_scene, warnings
 
     scene = load_scene(args.scene, args.overrides)
     if args.partitioner not in PARTITIONERS:
         raise SceneError(f"--partitioner = \"{args.partitioner}\": expected one of {', '.join(PARTITIONERS)}")
     comm = init_petsc(petsc_args)
-    say = (lambda *a: print(*a, flush=True)) if comm.rank == 0 and not args.quiet else (lambda *a: None)
-    if comm.rank == 0:
+    if comm.rank == 0 and not args.quiet:
         for w in warnings(scene):
             print(f"pfdem: warning: {w}", file=sys.stderr)
     from pfdem.mesh import build_mesh
-    from pfdem.output.xdmf import write_mesh
     from pfdem.partition import distribute
-    from pfdem.stats import mesh_statistics, partition_statistics
 
     t0 = time.perf_counter()
     mesh, error = None, None
@@ -128,11 +138,30 @@ def cmd_mesh(args, petsc_args) -> int:
     t_mesh = time.perf_counter() - t0
     part = distribute(mesh, comm, args.partitioner)
     t_part = time.perf_counter() - t0 - t_mesh
-    out = Path(args.output)
+    return scene, comm, mesh, part, t_mesh, t_part
+
+
+def make_output(out: Path, scene, comm) -> None:
+    from pfdem.scene import scene_to_toml
+
     if comm.rank == 0:
         out.mkdir(parents=True, exist_ok=True)
         (out / "scene.toml").write_text(scene_to_toml(scene))
     comm.Barrier()
+
+
+def speaker(comm, quiet: bool):
+    return (lambda *a: print(*a, flush=True)) if comm.rank == 0 and not quiet else (lambda *a: None)
+
+
+def cmd_mesh(args, petsc_args) -> int:
+    from pfdem.output.xdmf import write_mesh
+    from pfdem.stats import mesh_statistics, partition_statistics
+
+    scene, comm, mesh, part, t_mesh, t_part = prepare(args, petsc_args)
+    say = speaker(comm, args.quiet)
+    out = Path(args.output)
+    make_output(out, scene, comm)
     xdmf = write_mesh(out, part, comm)
     lines = partition_statistics(part, comm)
     if comm.rank == 0:
@@ -144,7 +173,33 @@ def cmd_mesh(args, petsc_args) -> int:
     return 0
 
 
-COMMANDS = {"scene": cmd_scene, "mesh": cmd_mesh}
+def cmd_run(args, petsc_args) -> int:
+    from pfdem.output.summary import write_summary
+    from pfdem.solver.stepper import Simulation
+
+    t0 = time.perf_counter()
+    scene, comm, mesh, part, t_mesh, t_part = prepare(args, petsc_args)
+    say = speaker(comm, args.quiet)
+    out = Path(args.output)
+    make_output(out, scene, comm)
+    sim = Simulation(scene, part, comm, say)
+    say(f"pfdem {__version__}: scene '{scene.name}' on {comm.size} rank(s): "
+        f"{comm.allreduce(len(sim.model.owned_cells))} cells, dt = {sim.dt:.4g} s "
+        f"(stable estimate {sim.dt_stable:.4g} s, cfl {scene.solver.cfl}), {sim.nsteps} steps to {scene.t_end:.4g} s")
+    if sim.raised_edges:
+        say(f"  {sim.raised_edges} cohesive edges use a penalty raised to K = t0^2 / G_min so that softening is possible")
+    timing = sim.run(out)
+    summary = write_summary(out, sim, mesh, comm, wall_time=time.perf_counter() - t0, **timing)
+    if comm.rank != 0:
+        return 0
+    say(f"  done: {timing['steps']} steps in {timing['stepping_time_s']:.2f} s "
+        f"({summary['cell_steps_per_s']:.3g} cell-steps/s); broken edges {summary['fracture']['broken']}; "
+        f"max |balance error| {summary['energy']['max_abs_balance_error']:.2e}")
+    say(f"  wrote {out / 'fields.xdmf'} (open in ParaView), gauges.csv, energy.csv, load.csv, summary.json")
+    return 0
+
+
+COMMANDS = {"scene": cmd_scene, "mesh": cmd_mesh, "run": cmd_run}
 
 if __name__ == "__main__":
     raise SystemExit(main())

@@ -104,6 +104,15 @@ class Partition:
     edge_kind: np.ndarray
     edge_cut: int
     materials: list[str]
+    #: Serial vertex ids of each local cell (c, 3) and of each local edge (e, 2); the
+    #: serial ids of an edge's cells (e, 2; -1 on the boundary); edge and vertex ownership.
+    cell_vertices: np.ndarray = None
+    edge_vertices: np.ndarray = None
+    edge_cells: np.ndarray = None
+    edge_owned: np.ndarray = None
+    vertex_id: np.ndarray = None
+    vertex_owned: np.ndarray = None
+    vertex_xy: np.ndarray = None
 
     @property
     def owned_cells(self) -> np.ndarray:
@@ -144,6 +153,11 @@ def distribute(mesh: Mesh | None, comm, partitioner: str = "metis") -> Partition
         edge_cut = count_edge_cut(dm, owned, estart, eend, comm)
     cells = slice(cstart, cend)
     edges = slice(estart, eend)
+    vstart, vend = dm.getDepthStratum(0)
+    edge_owned = np.ones(eend - estart, bool)
+    edge_owned[leaves[(leaves >= estart) & (leaves < eend)] - estart] = False
+    vertex_owned = np.ones(vend - vstart, bool)
+    vertex_owned[leaves[(leaves >= vstart) & (leaves < vend)] - vstart] = False
     materials = comm.bcast(mesh.materials if comm.rank == 0 else None, root=0)
     return Partition(
         dm=dm,
@@ -157,22 +171,39 @@ def distribute(mesh: Mesh | None, comm, partitioner: str = "metis") -> Partition
         edge_kind=payload_int[edges, 1].copy(),
         edge_cut=edge_cut,
         materials=materials,
+        cell_vertices=payload_int[cells, 3:6].copy(),
+        edge_vertices=payload_int[edges, 2:4].copy(),
+        edge_cells=payload_int[edges, 4:6].copy(),
+        edge_owned=edge_owned,
+        vertex_id=payload_int[vstart:vend, 0].copy(),
+        vertex_owned=vertex_owned,
+        vertex_xy=dm.getCoordinatesLocal().getArray().reshape(-1, 2).copy(),
     )
 
 
+#: Columns of the integer payload per DMPlex point. Cells: (id, grain, mineral, v0, v1, v2, -1);
+#: edges: (id, kind, va, vb, c0, c1 (-1 on the boundary), -1); vertices: (id, -1, ...). Ids are serial.
+PAYLOAD_COLUMNS = 7
+
+
 def point_payload(dm, mesh: Mesh | None, edge_point, comm):
-    """Per DMPlex point on rank 0: (serial id, grain or edge kind, mineral) and the cell's 3 vertex coordinates."""
+    """Per DMPlex point on rank 0: the integer payload above and each cell's 3 vertex coordinates."""
     pstart, pend = dm.getChart()
-    ints = np.full((pend - pstart, 3), -1, np.int32)
+    ints = np.full((pend - pstart, PAYLOAD_COLUMNS), -1, np.int32)
     xy = np.zeros((pend - pstart, 6))
     if comm.rank == 0:
         n = len(mesh.cells)
+        vstart, _ = dm.getDepthStratum(0)
         ints[:n, 0] = np.arange(n)
         ints[:n, 1] = mesh.cell_grain
         ints[:n, 2] = mesh.cell_mineral
+        ints[:n, 3:6] = mesh.cells
         xy[:n] = mesh.points[mesh.cells].reshape(n, 6)
         ints[edge_point, 0] = np.arange(len(mesh.edges))
         ints[edge_point, 1] = mesh.edge_kind
+        ints[edge_point, 2:4] = mesh.edges
+        ints[edge_point, 4:6] = mesh.edge_cells
+        ints[vstart : vstart + len(mesh.points), 0] = np.arange(len(mesh.points))
     return ints, xy
 
 

@@ -77,6 +77,13 @@ def validate(scene: Scene) -> None:
             fail("microstructure.file", m.file, "must end in .tess (Neper) or .msh (gmsh)")
 
     e = scene.explosive
+    if e.load == "jwl":
+        from pfdem.laws.loads import explosion_pressure
+
+        p1 = explosion_pressure(e)
+        if e.initial_pressure >= p1:
+            fail("explosive.initial_pressure", e.initial_pressure,
+                 f"must be below the constant-volume explosion pressure p(1, E0) = {p1:.4g} Pa of these JWL constants")
     if e.load == "table":
         path = resolve_path(scene, e.file)
         if not e.file or not path.is_file():
@@ -135,9 +142,11 @@ def warnings(scene: Scene) -> list[str]:
             needed = t0**2 / (2 * energy)
             remedy = (f"K >= {needed:.3g} Pa/m" if given is not None
                       else f"K >= {needed:.3g} Pa/m, i.e. interfaces.stiffness_factor >= {needed * h_max / e_min:.3g}")
+            used = t0**2 / min(p.mode_I_energy, p.mode_II_energy)
             out.append(
                 f"interfaces.{kind} mode {mode} ({what}): G = {energy:g} J/m^2 <= t0^2/(2K) = {stored:.3g} J/m^2 "
                 f"(t0 = {t0:.3g} Pa, K = {stiffness:.3g} Pa/m at E = {e_min:.3g} Pa, h = {h_max:.3g} m): "
-                f"linear softening is impossible on such edges; consistent from {remedy}"
+                f"linear softening is impossible on such edges; consistent from {remedy}; "
+                f"the solver raises their penalty to t0^2/G_min = {used:.3g} Pa/m (docs/theory.md)"
             )
     return out

@@ -1,0 +1,1 @@
+"""Constitutive laws as small pure numpy functions: no PETSc, no MPI, SI units."""

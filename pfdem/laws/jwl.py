@@ -1,0 +1,64 @@
+"""The Jones-Wilkins-Lee equation of state and the isentrope of the detonation products.
+
+p(v, e) = A (1 - w/(R1 v)) exp(-R1 v) + B (1 - w/(R2 v)) exp(-R2 v) + w e / v,
+
+with v the relative volume (V/V0) and e the internal energy per unit initial volume
+(Pa). The products expand adiabatically from the constant-volume explosion state
+(v = 1, e = E0) along de/dv = -p(v, e).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+def jwl_pressure(v, e, A, B, R1, R2, omega):
+    """p(v, e) of the JWL equation of state, Pa."""
+    v = np.asarray(v, float)
+    return A * (1 - omega / (R1 * v)) * np.exp(-R1 * v) + B * (1 - omega / (R2 * v)) * np.exp(-R2 * v) + omega * e / v
+
+
+@dataclass
+class Isentrope:
+    """p(v) along the adiabat through (1, E0), tabulated on a logarithmic grid in v."""
+
+    log_v: np.ndarray
+    log_p: np.ndarray
+
+    def pressure(self, v) -> np.ndarray:
+        """Pressure at relative volume v (log-log interpolation; v < 1 is held at v = 1)."""
+        lv = np.log(np.maximum(np.asarray(v, float), 1.0))
+        return np.exp(np.interp(lv, self.log_v, self.log_p))
+
+    def volume_at(self, pressure: float) -> float:
+        """The relative volume where the isentrope's pressure equals ``pressure`` (p falls with v)."""
+        lp = np.log(pressure)
+        if not (self.log_p[-1] <= lp <= self.log_p[0]):
+            raise ValueError("pressure outside the tabulated isentrope")
+        return float(np.exp(np.interp(lp, self.log_p[::-1], self.log_v[::-1])))
+
+
+def isentrope(A, B, R1, R2, omega, E0, v_max: float = 1e4, steps: int = 20000) -> Isentrope:
+    """Integrate de/dv = -p(v, e) from (1, E0) to v_max with classical RK4 in s = ln v.
+
+    In s: de/ds = -v p(v, e). 20,000 steps over ln(1e4) give relative errors far below 1e-9.
+    """
+    s = np.linspace(0.0, np.log(v_max), steps + 1)
+    h = s[1] - s[0]
+    e = np.empty_like(s)
+    e[0] = E0
+
+    def rate(si, ei):
+        v = np.exp(si)
+        return -v * jwl_pressure(v, ei, A, B, R1, R2, omega)
+
+    for i in range(steps):
+        k1 = rate(s[i], e[i])
+        k2 = rate(s[i] + h / 2, e[i] + h / 2 * k1)
+        k3 = rate(s[i] + h / 2, e[i] + h / 2 * k2)
+        k4 = rate(s[i] + h, e[i] + h * k3)
+        e[i + 1] = e[i] + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    p = jwl_pressure(np.exp(s), e, A, B, R1, R2, omega)
+    return Isentrope(s, np.log(p))

@@ -1,0 +1,116 @@
+"""``fields.h5`` + ``fields.xdmf``: the time series ParaView opens.
+
+Two grids: ``bulk`` (triangles, each with its own three nodes; ``displacement`` and
+``velocity`` on nodes, ``stress`` [sxx, syy, sxy], ``von_mises``, ``grain``,
+``mineral`` on cells) and ``cohesive`` (one line per cohesive edge; ``damage``,
+``broken``, ``kind``). Every rank writes the rows of its owned cells and edges at its
+offset; each frame is flushed to disk and the XDMF index is rewritten (temporary name,
+then rename) as soon as the frame is complete, so a killed run keeps every frame
+written before.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+
+from pfdem.output.xdmf import offsets, open_h5
+
+
+class FieldWriter:
+    def __init__(self, out: Path, comm, cell_xy, cell_static: dict, edge_xy=None, edge_static: dict | None = None):
+        """``cell_xy`` (n, 3, 2): reference nodes of the owned cells in output order; ``edge_xy`` (m, 2, 2) likewise."""
+        self.comm, self.out = comm, out
+        self.h5path, self.xdmf = out / "fields.h5", out / "fields.xdmf"
+        self.n = len(cell_xy)
+        self.start, self.total = offsets(comm, self.n)
+        self.has_edges = edge_xy is not None and comm.allreduce(len(edge_xy)) > 0
+        self.f = open_h5(self.h5path, comm)
+        self._rows("bulk/geometry", cell_xy.reshape(-1, 2), 3)
+        self._rows("bulk/topology", (3 * self.start + np.arange(3 * self.n, dtype=np.int32)).reshape(-1, 3), 1)
+        for k, v in cell_static.items():
+            self._rows(f"bulk/{k}", v, 1)
+        if self.has_edges:
+            self.m = len(edge_xy)
+            self.estart, self.etotal = offsets(comm, self.m)
+            self._rows("cohesive/geometry", edge_xy.reshape(-1, 2), 2, edge=True)
+            self._rows("cohesive/topology", (2 * self.estart + np.arange(2 * self.m, dtype=np.int32)).reshape(-1, 2), 1, edge=True)
+            for k, v in (edge_static or {}).items():
+                self._rows(f"cohesive/{k}", v, 1, edge=True)
+        self.cell_static, self.edge_static = list(cell_static), list(edge_static or {})
+        self.frames: list[tuple[float, dict, dict]] = []
+        self.f.flush()
+
+    def _rows(self, name: str, data: np.ndarray, per: int, edge: bool = False):
+        start, total = (self.estart, self.etotal) if edge else (self.start, self.total)
+        shape = (per * total,) + data.shape[1:]
+        d = self.f.create_dataset(name, shape, dtype=data.dtype)
+        d[per * start : per * start + len(data)] = data
+
+    def write(self, t: float, node_fields: dict, cell_fields: dict, edge_fields: dict) -> None:
+        """One frame: node fields (3n, 2) in per-cell-node order, cell fields (n, ...), edge fields (m, ...)."""
+        k = len(self.frames)
+        base = f"frames/{k:06d}"
+        for name, v in node_fields.items():
+            self._rows(f"{base}/{name}", v, 3)
+        for name, v in cell_fields.items():
+            self._rows(f"{base}/{name}", v, 1)
+        if self.has_edges:
+            for name, v in edge_fields.items():
+                self._rows(f"{base}/{name}", v, 1, edge=True)
+        self.f.flush()
+        shapes = {n: (v.shape[1:] if v.ndim > 1 else ()) for n, v in {**node_fields, **cell_fields}.items()}
+        self.frames.append((t, {n: shapes[n] for n in node_fields}, {n: shapes[n] for n in cell_fields},
+                            {n: (v.shape[1:] if v.ndim > 1 else ()) for n, v in edge_fields.items()}))
+        if self.comm.rank == 0:
+            self._write_xdmf()
+        self.comm.Barrier()
+
+    def close(self) -> None:
+        self.f.close()
+
+    # ------------------------------------------------------------------ XDMF text
+    def _item(self, path: str, dims: tuple, number: str, precision: int) -> str:
+        d = " ".join(str(x) for x in dims)
+        return f'<DataItem Dimensions="{d}" NumberType="{number}" Precision="{precision}" Format="HDF">{self.h5path.name}:/{path}</DataItem>'
+
+    def _attribute(self, name, path, center, rows, shape, number="Float", precision=8) -> str:
+        kind = "Scalar" if not shape else ("Vector" if shape == (2,) else "Matrix")
+        return (f'        <Attribute Name="{name}" AttributeType="{kind}" Center="{center}">'
+                f'{self._item(path, (rows,) + tuple(shape), number, precision)}</Attribute>\n')
+
+    def _grid(self, name, t, k, nodes_per, rows, node_f, cell_f, static) -> str:
+        topo = "Triangle" if nodes_per == 3 else "Polyline"
+        extra = ' NodesPerElement="2"' if nodes_per == 2 else ""
+        text = (f'      <Grid Name="{name}" GridType="Uniform">\n        <Time Value="{t!r}"/>\n'
+                f'        <Topology TopologyType="{topo}" NumberOfElements="{rows}"{extra}>'
+                f'{self._item(f"{name}/topology", (rows, nodes_per), "Int", 4)}</Topology>\n'
+                f'        <Geometry GeometryType="XY">{self._item(f"{name}/geometry", (nodes_per * rows, 2), "Float", 8)}</Geometry>\n')
+        for s in static:
+            text += self._attribute(s, f"{name}/{s}", "Cell", rows, (), "Int", 4)
+        for n, shape in node_f.items():
+            text += self._attribute(n, f"frames/{k:06d}/{n}", "Node", nodes_per * rows, shape)
+        for n, shape in cell_f.items():
+            number, precision = ("Int", 4) if n == "broken" else ("Float", 8)
+            text += self._attribute(n, f"frames/{k:06d}/{n}", "Cell", rows, shape, number, precision)
+        return text + "      </Grid>\n"
+
+    def _write_xdmf(self) -> None:
+        parts = ['<?xml version="1.0"?>\n<Xdmf Version="3.0">\n  <Domain>\n']
+        grids = [("bulk", 3, self.total, self.cell_static, 1, 2)]
+        if self.has_edges:
+            grids.append(("cohesive", 2, self.etotal, self.edge_static, None, 3))
+        for name, per, rows, static, nodes_at, cells_at in grids:
+            parts.append(f'    <Grid Name="{name}" GridType="Collection" CollectionType="Temporal">\n')
+            for k, frame in enumerate(self.frames):
+                t = frame[0]
+                node_f = frame[1] if name == "bulk" else {}
+                cell_f = frame[2] if name == "bulk" else frame[3]
+                parts.append(self._grid(name, t, k, per, rows, node_f, cell_f, static))
+            parts.append("    </Grid>\n")
+        parts.append("  </Domain>\n</Xdmf>\n")
+        tmp = self.xdmf.with_suffix(".xdmf.tmp")
+        tmp.write_text("".join(parts))
+        os.replace(tmp, self.xdmf)

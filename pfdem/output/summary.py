@@ -1,0 +1,46 @@
+"""``summary.json``: the run's figures (keys may be added, none renamed)."""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+from pfdem import __version__
+
+
+def write_summary(out: Path, sim, mesh, comm, wall_time: float, stepping_time_s: float, steps: int) -> dict:
+    fracture = sim.fracture_summary()
+    zones = sim.zones()
+    cells = comm.allreduce(len(sim.model.owned_cells))
+    nodes = comm.allreduce(len(sim.model.advanced))
+    if comm.rank != 0:
+        return {}
+    k, u, c, d, w = sim.last_energies
+    coh = {"intragranular": mesh.count(0), "grain_boundary": mesh.count(1)} if sim.model.intrinsic else {"intragranular": 0, "grain_boundary": 0}
+    summary = {
+        "pfdem_version": __version__,
+        "scene": sim.scene.name,
+        "ranks": comm.size,
+        "cells": cells,
+        "nodes": nodes,
+        "cohesive_edges": coh,
+        "grains": mesh.grains_per_material(),
+        "dt": sim.dt,
+        "dt_stable_estimate": sim.dt_stable,
+        "steps": steps,
+        "t_end": sim.scene.t_end,
+        "wall_time_s": wall_time,
+        "stepping_time_s": stepping_time_s,
+        "cell_steps_per_s": cells * steps / max(stepping_time_s, 1e-12),
+        "fracture": fracture,
+        "zones": zones,
+        "energy": {"external_work": w, "dissipated": d, "kinetic": k, "strain": u, "cohesive_elastic": c,
+                   "max_abs_balance_error": sim.max_abs_balance},
+        "gauges": {name: {"ppv_m_s": v} for name, v in sim.ppv.items()},
+        "raised_penalty_edges": sim.raised_edges,
+    }
+    tmp = out / "summary.json.tmp"
+    tmp.write_text(json.dumps(summary, indent=2) + "\n")
+    os.replace(tmp, out / "summary.json")
+    return summary

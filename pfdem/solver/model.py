@@ -1,0 +1,248 @@
+"""One rank's share of the FDEM model: nodes, masses, bulk and cohesive kernels, borehole load.
+
+Layout (``interfaces.model = "intrinsic"``): every triangle has its own three nodes
+(node ``3c + k`` is vertex k of local cell c), the dofs live on the DMPlex cells
+(6 per cell) and the cohesive edges tie the nodes of neighbouring cells. With
+``model = "none"`` the nodes are the DMPlex vertices (2 dofs each), shared by the
+cells: a continuous elastic mesh with no cohesive arrays at all.
+
+Each rank advances the nodes of its owned cells (intrinsic) or its owned vertices
+(none); ghost nodes are received every step through PETSc's global-to-local scatter.
+Every force on an advanced node is computed by exactly one rank: bulk forces of
+owned cells (intrinsic) or of all local cells (none, whose owned vertices have their
+whole star locally), cohesive forces of every edge with both cells local (edges on a
+partition boundary are evaluated identically on both ranks; each rank applies only
+the half that acts on its own nodes), and borehole pressure of edges of local cells.
+Energies sum owned cells, owned edges and advanced nodes only, so that a global sum
+counts each once.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from pfdem.laws import cohesive as law
+from pfdem.laws.elasticity import cst_gradients, cst_internal_forces, cst_stiffness_row_sums, cst_strain, lame, plane_strain_stress
+from pfdem.mesh.topology import BOREHOLE, GRAIN_BOUNDARY, INTRAGRANULAR
+
+
+def cell_materials(scene, part):
+    """Young's modulus, Poisson ratio and density of every local cell.
+
+    ``homogeneous``: the area-fraction-weighted means of the minerals' E, nu and rho.
+    """
+    minerals = scene.minerals
+    if scene.microstructure.kind == "homogeneous":
+        f = np.array([m.area_fraction for m in minerals])
+        table = np.array([[f @ [m.youngs_modulus for m in minerals], f @ [m.poisson_ratio for m in minerals],
+                           f @ [m.density for m in minerals]]])
+    else:
+        table = np.array([[m.youngs_modulus, m.poisson_ratio, m.density] for m in minerals])
+    e, nu, rho = table[part.cell_mineral].T
+    return e, nu, rho
+
+
+class Model:
+    """Arrays and kernels of one rank; see the module docstring for the layout."""
+
+    def __init__(self, scene, part):
+        g = scene.geometry
+        self.scene, self.part = scene, part
+        self.intrinsic = scene.interfaces.model == "intrinsic"
+        ncell = len(part.cell_id)
+        self.owned_cells = np.flatnonzero(part.owned)
+        self.E, self.nu, self.rho = cell_materials(scene, part)
+        self.lam, self.mu = lame(self.E, self.nu)
+        self.area, self.grad = cst_gradients(part.cell_xy)
+        if self.intrinsic:
+            self.cell_nodes = np.arange(3 * ncell).reshape(ncell, 3)
+            self.X = part.cell_xy.reshape(-1, 2).copy()
+            self.bulk_cells = self.owned_cells
+            self.advanced = self.cell_nodes[self.owned_cells].ravel()
+        else:
+            order = np.argsort(part.vertex_id)
+            self.cell_nodes = order[np.searchsorted(part.vertex_id, part.cell_vertices, sorter=order)]
+            self.X = part.vertex_xy.copy()
+            self.bulk_cells = np.arange(ncell)
+            self.advanced = np.flatnonzero(part.vertex_owned)
+        self.nnodes = len(self.X)
+        self.mass = np.bincount(self.cell_nodes[self.bulk_cells].ravel(),
+                                np.repeat(self.rho[self.bulk_cells] * self.area[self.bulk_cells] / 3, 3), minlength=self.nnodes)
+        self.node_is_advanced = np.zeros(self.nnodes, bool)
+        self.node_is_advanced[self.advanced] = True
+        self._setup_cohesive(scene, part)
+        self._setup_borehole(part, g)
+
+    # ------------------------------------------------------------ cohesive edges
+    def _setup_cohesive(self, scene, part):
+        self.ncoh = 0
+        if not self.intrinsic:
+            return
+        local = np.argsort(part.cell_id)
+        inner = np.isin(part.edge_kind, (INTRAGRANULAR, GRAIN_BOUNDARY))
+        serial_cells = part.edge_cells[inner]
+        pos = np.searchsorted(part.cell_id, serial_cells, sorter=local)
+        pos = np.minimum(pos, len(local) - 1)
+        both_local = (part.cell_id[local[pos]] == serial_cells).all(1)
+        edges = np.flatnonzero(inner)[both_local]
+        ca, cb = local[pos[both_local, 0]], local[pos[both_local, 1]]
+        touches_owned = part.owned[ca] | part.owned[cb]
+        edges, ca, cb = edges[touches_owned], ca[touches_owned], cb[touches_owned]
+        self.coh_edge = edges
+        self.coh_owned = part.edge_owned[edges]
+        self.coh_kind = part.edge_kind[edges]
+        self.coh_id = part.edge_id[edges]
+        vp, vq = part.edge_vertices[edges, 0], part.edge_vertices[edges, 1]
+
+        def node_of(cells, vertex):
+            k = np.argmax(part.cell_vertices[cells] == vertex[:, None], axis=1)
+            return self.cell_nodes[cells, k]
+
+        # Integration points at the two end nodes (Newton-Cotes/Lobatto): point 0 at p, 1 at q.
+        self.nodeA = np.stack([node_of(ca, vp), node_of(ca, vq)], axis=1)
+        self.nodeB = np.stack([node_of(cb, vp), node_of(cb, vq)], axis=1)
+        xp, xq = self.X[self.nodeA[:, 0]], self.X[self.nodeA[:, 1]]
+        self.coh_length = np.linalg.norm(xq - xp, axis=1)
+        t = (xq - xp) / self.coh_length[:, None]
+        n = np.stack([t[:, 1], -t[:, 0]], axis=1)
+        towards_b = np.einsum("ij,ij->i", n, part.cell_xy[cb].mean(1) - part.cell_xy[ca].mean(1)) > 0
+        n[~towards_b] *= -1
+        self.coh_t, self.coh_n = t, n
+        self.coh_mid = 0.5 * (xp + xq)
+        self.ncoh = len(edges)
+        # Parameters per edge, then per integration point (2 per edge).
+        it = scene.interfaces
+        e_edge = np.minimum(self.E[ca], self.E[cb])
+        kn = np.empty(self.ncoh)
+        ks = np.empty(self.ncoh)
+        tn0 = np.empty(self.ncoh)
+        ts0 = np.empty(self.ncoh)
+        gI = np.empty(self.ncoh)
+        gII = np.empty(self.ncoh)
+        self.coh_raised = np.zeros(self.ncoh, bool)
+        for kind, p in ((INTRAGRANULAR, it.intragranular), (GRAIN_BOUNDARY, it.grain_boundary)):
+            sel = self.coh_kind == kind
+            penalty = it.stiffness_factor * e_edge[sel] / self.coh_length[sel]
+            base_n = p.normal_stiffness if p.normal_stiffness is not None else penalty
+            base_s = p.shear_stiffness if p.shear_stiffness is not None else penalty
+            gmin = min(p.mode_I_energy, p.mode_II_energy)
+            kn[sel] = law.consistent_stiffness(base_n, p.tensile_strength, gmin)
+            ks[sel] = law.consistent_stiffness(base_s, p.shear_strength, gmin)
+            self.coh_raised[sel] = (kn[sel] > base_n) | (ks[sel] > base_s)
+            tn0[sel], ts0[sel], gI[sel], gII[sel] = p.tensile_strength, p.shear_strength, p.mode_I_energy, p.mode_II_energy
+        self.kn, self.ks = np.repeat(kn, 2), np.repeat(ks, 2)
+        self.tn0, self.ts0 = np.repeat(tn0, 2), np.repeat(ts0, 2)
+        self.gI, self.gII = np.repeat(gI, 2), np.repeat(gII, 2)
+        self.weight = np.repeat(self.coh_length / 2, 2)
+        self.damage = np.zeros(2 * self.ncoh)
+
+    def separations(self, u):
+        """Normal and shear opening at the integration points, d = u_B - u_A in the edge frame (2 per edge)."""
+        d = u[self.nodeB] - u[self.nodeA]
+        dn = np.einsum("epi,ei->ep", d, self.coh_n).ravel()
+        ds = np.einsum("epi,ei->ep", d, self.coh_t).ravel()
+        return dn, ds
+
+    def cohesive_forces(self, u, f):
+        """Add the cohesive forces to f and update damage: f_A += w (t_n n + t_s t), f_B -= the same."""
+        dn, ds = self.separations(u)
+        self.damage = law.update_damage(dn, ds, self.damage, self.kn, self.ks, self.tn0, self.ts0, self.gI, self.gII)
+        tn, ts = law.tractions(dn, ds, self.damage, self.kn, self.ks)
+        tn, ts = (tn * self.weight).reshape(-1, 2), (ts * self.weight).reshape(-1, 2)
+        force = tn[..., None] * self.coh_n[:, None, :] + ts[..., None] * self.coh_t[:, None, :]
+        self._scatter(f, self.nodeA.ravel(), force.reshape(-1, 2))
+        self._scatter(f, self.nodeB.ravel(), -force.reshape(-1, 2))
+        return dn, ds
+
+    def cohesive_energy(self, dn, ds) -> float:
+        """Elastic energy held by the owned edges' springs, sum w (t_n d_n + t_s d_s)/2, J/m."""
+        e = law.stored_energy(dn, ds, self.damage, self.kn, self.ks) * self.weight
+        return float(e.reshape(-1, 2)[self.coh_owned].sum())
+
+    def cohesive_power_terms(self, dn, ds):
+        """Owned edges' w t_n and w t_s per point, for the incremental cohesive work."""
+        tn, ts = law.tractions(dn, ds, self.damage, self.kn, self.ks)
+        mask = np.repeat(self.coh_owned, 2)
+        return tn * self.weight * mask, ts * self.weight * mask
+
+    def edge_damage(self) -> np.ndarray:
+        """Damage of each cohesive edge: the mean of its two integration points."""
+        return self.damage.reshape(-1, 2).mean(1)
+
+    # ------------------------------------------------------------------- borehole
+    def _setup_borehole(self, part, g):
+        """Borehole edges of local cells, as (node a, node b) in the cell's ccw order."""
+        hole = np.flatnonzero(part.edge_kind == BOREHOLE)
+        local = np.argsort(part.cell_id)
+        serial = part.edge_cells[hole, 0]
+        pos = np.minimum(np.searchsorted(part.cell_id, serial, sorter=local), len(local) - 1)
+        here = part.cell_id[local[pos]] == serial
+        hole, cells = hole[here], local[pos[here]]
+        if not self.intrinsic:
+            keep = np.ones(len(cells), bool)
+        else:
+            keep = part.owned[cells]
+        hole, cells = hole[keep], cells[keep]
+        va, vb = part.edge_vertices[hole, 0], part.edge_vertices[hole, 1]
+        ka = np.argmax(part.cell_vertices[cells] == va[:, None], axis=1)
+        kb = np.argmax(part.cell_vertices[cells] == vb[:, None], axis=1)
+        ccw = (kb - ka) % 3 == 1
+        first = np.where(ccw, ka, kb)
+        second = np.where(ccw, kb, ka)
+        self.hole_nodes = np.stack([self.cell_nodes[cells, first], self.cell_nodes[cells, second]], axis=1)
+        self.hole_counted = part.owned[cells]
+        self.hole_area0 = None
+
+    def borehole_area(self, x) -> float:
+        """This rank's share of the hole's area from the current wall, -1/2 sum (x_a y_b - x_b y_a).
+
+        The wall edges run clockwise around the hole when taken in their cells' ccw order.
+        """
+        a, b = x[self.hole_nodes[self.hole_counted, 0]], x[self.hole_nodes[self.hole_counted, 1]]
+        return float(-0.5 * np.sum(a[:, 0] * b[:, 1] - b[:, 0] * a[:, 1]))
+
+    def pressure_forces(self, x, p: float, f):
+        """Pressure p on the current wall: each edge node gets -p (L/2) n_out = -(p/2) (dy, -dx)."""
+        if len(self.hole_nodes) == 0 or p == 0.0:
+            return
+        a, b = x[self.hole_nodes[:, 0]], x[self.hole_nodes[:, 1]]
+        d = b - a
+        force = -0.5 * p * np.stack([d[:, 1], -d[:, 0]], axis=1)
+        self._scatter(f, self.hole_nodes[:, 0], force)
+        self._scatter(f, self.hole_nodes[:, 1], force)
+
+    # ----------------------------------------------------------------------- bulk
+    def bulk(self, u, f):
+        """Subtract the CST internal forces of the bulk cells from f; return (strain, stress) of those cells."""
+        cells = self.bulk_cells
+        ue = u[self.cell_nodes[cells]]
+        strain = cst_strain(self.grad[cells], ue)
+        stress = plane_strain_stress(strain, self.lam[cells], self.mu[cells])
+        fe = cst_internal_forces(self.grad[cells], self.area[cells], stress)
+        self._scatter(f, self.cell_nodes[cells].ravel(), -fe.reshape(-1, 2))
+        return strain, stress
+
+    def _scatter(self, f, nodes, values):
+        f[:, 0] += np.bincount(nodes, values[:, 0], minlength=self.nnodes)
+        f[:, 1] += np.bincount(nodes, values[:, 1], minlength=self.nnodes)
+
+    # -------------------------------------------------------------- stable step
+    def stiffness_bound(self) -> float:
+        """Largest omega^2 <= max_i sum_j |K_ij| / m_i (Gershgorin, per node and direction) on this rank."""
+        rows = np.zeros((self.nnodes, 2))
+        cells = self.bulk_cells
+        rs = cst_stiffness_row_sums(self.grad[cells], self.area[cells], self.lam[cells], self.mu[cells])
+        np.add.at(rows, self.cell_nodes[cells].ravel(), rs.reshape(-1, 2))
+        if self.ncoh:
+            # Spring k = w (K_n n n^T + K_s t t^T) between the A and B nodes: row sum 2 |k| per row.
+            n = np.repeat(self.coh_n, 2, axis=0)
+            t = np.repeat(self.coh_t, 2, axis=0)
+            k = self.weight[:, None, None] * (self.kn[:, None, None] * n[:, :, None] * n[:, None, :]
+                                              + self.ks[:, None, None] * t[:, :, None] * t[:, None, :])
+            rs = 2 * np.abs(k).sum(2)
+            np.add.at(rows, self.nodeA.ravel(), rs)
+            np.add.at(rows, self.nodeB.ravel(), rs)
+        adv = self.advanced
+        if len(adv) == 0:
+            return 0.0
+        return float(np.max(rows[adv] / self.mass[adv, None]))

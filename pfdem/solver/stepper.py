@@ -1,0 +1,376 @@
+"""Explicit central-difference time stepping of the FDEM model, with histories and frames.
+
+    a_n       = M^-1 (f_ext(t_n, x_n) + f_int(u_n))        (f_int: bulk + cohesive, sign included)
+    v_{n+1/2} = v_{n-1/2} + dt a_n                          (v_{1/2} = v_0 + dt/2 a_0)
+    u_{n+1}   = u_n + dt v_{n+1/2}
+
+The stable step is dt = cfl * 2 / omega_max with omega_max^2 bounded by Gershgorin
+(sum_j |K_ij| / m_i over nodes and directions, bulk plus cohesive penalty), reduced
+over all ranks once. Energies (J per m of thickness):
+
+* external work W = sum over steps of (f_ext_n + f_ext_{n+1})/2 . (u_{n+1} - u_n);
+* kinetic K = 1/2 sum m v^2 with v_n = v_{n-1/2} + dt/2 a_n, strain U = 1/2 sum A s:e;
+* cohesive work W_c = sum (t_n + t_{n+1})/2 . (d_{n+1} - d_n) w at the integration
+  points; cohesive_elastic C = the springs' stored energy; dissipated D = W_c - C;
+* balance_error = (W - K - U - C - D) / max(W, tiny).
+
+Each step makes one ghost exchange (u) and, for the JWL load, one reduction (the
+borehole area); energies and gauges reduce only when a history row is due.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+from mpi4py import MPI
+
+from pfdem import __version__
+from pfdem.errors import InstabilityError, PfdemError
+from pfdem.laws.elasticity import cst_strain, plane_strain_stress, strain_energy, von_mises
+from pfdem.laws.loads import make_load
+from pfdem.mesh.topology import GRAIN_BOUNDARY, INTRAGRANULAR
+from pfdem.output.fields import FieldWriter
+from pfdem.solver.exchange import GhostExchange
+from pfdem.solver.model import Model
+
+TINY = 1e-30
+#: The run counts as unstable when K + U + C exceeds the external work by this factor (plus a floor).
+ENERGY_GROWTH = 1.5
+#: Steps between stability checks when no history row is due.
+CHECK_EVERY = 200
+
+
+class Simulation:
+    def __init__(self, scene, part, comm, say=lambda *a: None):
+        self.scene, self.part, self.comm, self.say = scene, part, comm, say
+        self.model = Model(scene, part)
+        self.exchange = GhostExchange(self.model, comm)
+        self.load = make_load(scene.explosive, scene.base_dir)
+        omega2 = comm.allreduce(self.model.stiffness_bound(), op=MPI.MAX)
+        self.omega_max = math.sqrt(omega2)
+        self.dt_stable = 2.0 / self.omega_max
+        self.dt = scene.solver.cfl * self.dt_stable
+        self.nsteps = max(1, int(math.ceil(scene.t_end / self.dt - 1e-9)))
+        self.dt = scene.t_end / self.nsteps
+        self._setup_gauges()
+        raised = comm.allreduce(int(self.model.coh_raised[self.model.coh_owned].sum()) if self.model.ncoh else 0)
+        self.raised_edges = raised
+
+    # ----------------------------------------------------------------- gauges
+    def _setup_gauges(self):
+        """Each gauge lives in the owned cell that contains it (barycentric test)."""
+        m = self.model
+        self.gauges = []
+        xy = self.part.cell_xy
+        for gauge in self.scene.gauges:
+            p = np.asarray(gauge.position)
+            cells = m.owned_cells
+            a, b, c = xy[cells, 0], xy[cells, 1], xy[cells, 2]
+            det = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (c[:, 0] - a[:, 0]) * (b[:, 1] - a[:, 1])
+            l1 = ((p[0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (c[:, 0] - a[:, 0]) * (p[1] - a[:, 1])) / det
+            l2 = ((b[:, 0] - a[:, 0]) * (p[1] - a[:, 1]) - (p[0] - a[:, 0]) * (b[:, 1] - a[:, 1])) / det
+            inside = (l1 >= -1e-12) & (l2 >= -1e-12) & (l1 + l2 <= 1 + 1e-12)
+            hit = np.flatnonzero(inside)
+            serial = int(self.part.cell_id[cells[hit[0]]]) if len(hit) else 2**31
+            best = self.comm.allreduce(serial, op=MPI.MIN)
+            if best == 2**31:
+                raise PfdemError(f"gauge '{gauge.name}' at {list(gauge.position)} lies in no cell of the mesh")
+            mine = len(hit) and serial == best
+            if mine:
+                k = cells[hit[0]]
+                lam = np.array([1 - l1[hit[0]] - l2[hit[0]], l1[hit[0]], l2[hit[0]]])
+                self.gauges.append((gauge, k, lam))
+
+    def gauge_rows(self, t, u, v):
+        rows = []
+        cx, cy = self.scene.geometry.center
+        m = self.model
+        for gauge, k, lam in self.gauges:
+            nodes = m.cell_nodes[k]
+            uu, vv = lam @ u[nodes], lam @ v[nodes]
+            strain = cst_strain(m.grad[k : k + 1], u[nodes][None])
+            s = plane_strain_stress(strain, m.lam[k], m.mu[k])[0]
+            th = math.atan2(gauge.position[1] - cy, gauge.position[0] - cx)
+            c, sn = math.cos(th), math.sin(th)
+            srr = s[0] * c * c + s[1] * sn * sn + 2 * s[2] * sn * c
+            stt = s[0] * sn * sn + s[1] * c * c - 2 * s[2] * sn * c
+            rows.append((gauge.name, gauge.position[0], gauge.position[1], *uu, *vv, *s, srr, stt))
+        rows = self.comm.gather(rows, root=0)
+        if self.comm.rank != 0:
+            return []
+        order = {g.name: i for i, g in enumerate(self.scene.gauges)}
+        return sorted((r for part in rows for r in part), key=lambda r: order[r[0]])
+
+    # ---------------------------------------------------------------- forces
+    def forces(self, u, t, volume_ratio):
+        """Internal (bulk + cohesive) and external (borehole pressure) nodal forces at time t."""
+        m = self.model
+        f_int = np.zeros((m.nnodes, 2))
+        strain, stress = m.bulk(u, f_int)
+        dn = ds = None
+        if m.ncoh:
+            dn, ds = m.cohesive_forces(u, f_int)
+        p = self.load(t, volume_ratio)
+        f_ext = np.zeros((m.nnodes, 2))
+        m.pressure_forces(m.X + u, p, f_ext)
+        return f_int, f_ext, p, (strain, stress), (dn, ds)
+
+    def volume_ratio(self, u) -> float:
+        if not getattr(self.load, "uses_volume", False):
+            return 1.0
+        area = self.model.borehole_area(self.model.X + u)
+        area = self.comm.allreduce(area, op=MPI.SUM) if self.comm.size > 1 else area
+        return area / self.area0
+
+    # ------------------------------------------------------------------- run
+    def run(self, out: Path) -> dict:
+        scene, m, comm = self.scene, self.model, self.comm
+        dt, nsteps = self.dt, self.nsteps
+        a0 = m.borehole_area(m.X)
+        self.area0 = comm.allreduce(a0, op=MPI.SUM) if comm.size > 1 else a0
+        u = np.zeros((m.nnodes, 2))
+        v_half = np.zeros((m.nnodes, 2))
+        adv = m.advanced
+        inv_mass = np.zeros(m.nnodes)
+        inv_mass[adv] = 1.0 / m.mass[adv]
+        ratio = 1.0
+        f_int, f_ext, p, bulk_state, coh_state = self.forces(u, 0.0, ratio)
+        acc = (f_int + f_ext) * inv_mass[:, None]
+        v_half = 0.5 * dt * acc
+        w_ext = 0.0
+        w_coh = 0.0
+        if m.ncoh:
+            pt_mask = np.repeat(m.coh_owned, 2)
+            dn_old, ds_old = coh_state
+            tn_old, ts_old = m.cohesive_power_terms(dn_old, ds_old)
+        writer, hist = self._open_outputs(out)
+        every = scene.output.every
+        hevery = scene.output.history_every
+        next_frame = every if every > 0 else math.inf
+        next_hist = hevery
+        self._frame(writer, 0.0, u, np.zeros_like(u), bulk_state)
+        self._history(hist, 0.0, 0, u, np.zeros_like(u), bulk_state, coh_state, w_ext, 0.0, ratio, p)
+        t_start = time.perf_counter()
+        last_report = t_start
+        self.max_abs_balance = 0.0
+        for n in range(nsteps):
+            t = (n + 1) * dt
+            du = dt * v_half
+            u += du
+            self.exchange.refresh(u)
+            ratio = self.volume_ratio(u)
+            f_ext_old = f_ext
+            f_int, f_ext, p, bulk_state, coh_state = self.forces(u, t, ratio)
+            w_ext += 0.5 * float(np.sum((f_ext_old[adv] + f_ext[adv]) * du[adv]))
+            if m.ncoh:
+                dn, ds = coh_state
+                tn, ts = m.cohesive_power_terms(dn, ds)
+                w_coh += 0.5 * float(np.sum((tn_old + tn) * (dn - dn_old) + (ts_old + ts) * (ds - ds_old)))
+                dn_old, ds_old, tn_old, ts_old = dn, ds, tn, ts
+            acc = (f_int + f_ext) * inv_mass[:, None]
+            v_now = v_half + 0.5 * dt * acc
+            v_half = v_half + dt * acc
+            last = n == nsteps - 1
+            if t >= next_hist - 1e-12 * dt or hevery == 0 or last:
+                next_hist += hevery
+                self._history(hist, t, n + 1, u, v_now, bulk_state, coh_state, w_ext, w_coh, ratio, p)
+            elif (n + 1) % CHECK_EVERY == 0:
+                self._check(t, n + 1, u, v_now, bulk_state, coh_state, w_ext, w_coh)
+            if t >= next_frame - 1e-12 * dt or last:
+                next_frame += every
+                self._frame(writer, t, u, v_now, bulk_state)
+            now = time.perf_counter()
+            if now - last_report > 2.0:
+                rate = (n + 1) / (now - t_start)
+                self.say(f"  t = {t * 1e6:8.3f} us ({100 * (n + 1) / nsteps:5.1f} %), {rate:8.0f} steps/s, "
+                         f"ETA {(nsteps - n - 1) / rate:6.1f} s")
+                last_report = now
+        stepping = time.perf_counter() - t_start
+        writer.close()
+        for f in hist.values():
+            f.close()
+        self.final = (u, v_now, bulk_state, coh_state, w_ext, w_coh)
+        return {"stepping_time_s": stepping, "steps": nsteps}
+
+    # ---------------------------------------------------------- diagnostics
+    def energies(self, u, v, bulk_state, coh_state, w_ext, w_coh):
+        """Global (K, U, C, D, W) from this rank's owned parts (one reduction)."""
+        m = self.model
+        adv = m.advanced
+        kinetic = 0.5 * float(np.sum(m.mass[adv, None] * v[adv] ** 2))
+        strain, stress = bulk_state
+        if m.intrinsic:
+            owned = slice(None)
+        else:
+            owned = m.part.owned[m.bulk_cells]
+        cells = m.bulk_cells[owned]
+        strain_e = strain_energy(m.area[cells], strain[owned], stress[owned])
+        coh_e = m.cohesive_energy(*coh_state) if m.ncoh else 0.0
+        local = np.array([kinetic, strain_e, coh_e, w_coh, w_ext])
+        total = self.comm.allreduce(local, op=MPI.SUM) if self.comm.size > 1 else local
+        kinetic, strain_e, coh_e, w_coh, w_ext = total
+        return kinetic, strain_e, coh_e, w_coh - coh_e, w_ext
+
+    def _check(self, t, step, u, v, bulk_state, coh_state, w_ext, w_coh):
+        m = self.model
+        bad = ~np.isfinite(u[m.advanced]).all(1) | ~np.isfinite(v[m.advanced]).all(1)
+        energies = self.energies(u, v, bulk_state, coh_state, w_ext, w_coh) if np.isfinite(u).all() else None
+        local_bad = bool(bad.any()) or energies is None
+        any_bad = self.comm.allreduce(local_bad, op=MPI.LOR) if self.comm.size > 1 else local_bad
+        if not any_bad and energies is not None:
+            kinetic, strain_e, coh_e, dissipated, w_ext = energies
+            held = kinetic + strain_e + coh_e
+            if held <= ENERGY_GROWTH * w_ext + 1e-9 * (abs(w_ext) + 1e-12):
+                return energies
+        self._raise_unstable(t, step, u, v)
+
+    def _raise_unstable(self, t, step, u, v):
+        m = self.model
+        speed = np.where(np.isfinite(v[m.advanced]).all(1), np.linalg.norm(np.nan_to_num(v[m.advanced], nan=np.inf), axis=1), np.inf)
+        local = (float(speed.max()) if len(speed) else -1.0, self.comm.rank)
+        worst = self.comm.allreduce(local, op=MPI.MAXLOC) if self.comm.size > 1 else local
+        where = ""
+        if worst[1] == self.comm.rank and len(speed):
+            node = m.advanced[int(np.argmax(speed))]
+            cell = int(np.flatnonzero((m.cell_nodes == node).any(1))[0])
+            x, y = m.X[node]
+            where = f"cell {int(self.part.cell_id[cell])} at ({x:.4g}, {y:.4g}) m"
+        where = self.comm.bcast(where, root=worst[1]) if self.comm.size > 1 else where
+        cfl = self.scene.solver.cfl
+        cause = (f"solver.cfl = {cfl} exceeds 1: the time step dt = {self.dt:.3g} s is above the stable limit "
+                 f"{self.dt_stable:.3g} s set by the stiffest element or cohesive penalty"
+                 if cfl > 1 else
+                 f"energy grew beyond the external work at dt = {self.dt:.3g} s (stable estimate {self.dt_stable:.3g} s); "
+                 "lower solver.cfl or the cohesive penalty (interfaces.stiffness_factor)")
+        raise InstabilityError(f"unstable at step {step}, t = {t:.4g} s, fastest node in {where}: {cause}")
+
+    # --------------------------------------------------------------- outputs
+    def _open_outputs(self, out: Path):
+        m, part = self.model, self.part
+        owned = m.owned_cells[np.argsort(part.cell_id[m.owned_cells])]
+        self.out_cells = owned
+        static = {"grain": part.cell_grain[owned].astype(np.int32), "mineral": part.cell_mineral[owned].astype(np.int32)}
+        edge_xy, edge_static = None, None
+        if m.ncoh:
+            oe = np.flatnonzero(m.coh_owned)
+            oe = oe[np.argsort(m.coh_id[oe])]
+            self.out_edges = oe
+            edge_xy = m.X[m.nodeA[oe]]
+            edge_static = {"kind": m.coh_kind[oe].astype(np.int32)}
+        writer = FieldWriter(out, self.comm, part.cell_xy[owned], static, edge_xy, edge_static)
+        hist = {}
+        if self.comm.rank == 0:
+            hist["gauges"] = open(out / "gauges.csv", "w", buffering=1)
+            hist["gauges"].write("t,gauge,x,y,ux,uy,vx,vy,sxx,syy,sxy,srr,stt\n")
+            hist["energy"] = open(out / "energy.csv", "w", buffering=1)
+            hist["energy"].write("t,kinetic,strain,cohesive_elastic,dissipated,external_work,balance_error\n")
+            hist["load"] = open(out / "load.csv", "w", buffering=1)
+            hist["load"].write("t,volume_ratio,pressure\n")
+        return writer, hist
+
+    def _history(self, hist, t, step, u, v, bulk_state, coh_state, w_ext, w_coh, ratio, p):
+        energies = self._check(t, step, u, v, bulk_state, coh_state, w_ext, w_coh)
+        kinetic, strain_e, coh_e, dissipated, w_ext_total = energies
+        balance = (w_ext_total - kinetic - strain_e - coh_e - dissipated) / max(abs(w_ext_total), TINY)
+        if abs(w_ext_total) > 1e-12:
+            self.max_abs_balance = max(getattr(self, "max_abs_balance", 0.0), abs(balance))
+        self.last_energies = energies
+        rows = self.gauge_rows(t, u, v)
+        self.record_ppv(rows)
+        if self.comm.rank != 0:
+            return
+        for r in rows:
+            hist["gauges"].write(f"{t!r},{r[0]}," + ",".join(repr(float(x)) for x in r[1:]) + "\n")
+        hist["energy"].write(",".join(repr(float(x)) for x in (t, kinetic, strain_e, coh_e, dissipated, w_ext_total, balance)) + "\n")
+        hist["load"].write(f"{t!r},{ratio!r},{p!r}\n")
+
+    def record_ppv(self, rows):
+        if not hasattr(self, "ppv"):
+            self.ppv = {g.name: 0.0 for g in self.scene.gauges}
+        for r in rows:
+            self.ppv[r[0]] = max(self.ppv[r[0]], math.hypot(r[6], r[7]))
+
+    def _frame(self, writer, t, u, v, bulk_state):
+        m, fields = self.model, set(self.scene.output.fields)
+        cells = self.out_cells
+        nodes = m.cell_nodes[cells].ravel()
+        node_f, cell_f, edge_f = {}, {}, {}
+        if "displacement" in fields:
+            node_f["displacement"] = u[nodes]
+        if "velocity" in fields:
+            node_f["velocity"] = v[nodes]
+        if fields & {"stress", "von_mises"}:
+            strain = cst_strain(m.grad[cells], u[m.cell_nodes[cells]])
+            stress = plane_strain_stress(strain, m.lam[cells], m.mu[cells])
+            if "stress" in fields:
+                cell_f["stress"] = stress
+            if "von_mises" in fields:
+                cell_f["von_mises"] = von_mises(stress, m.nu[cells])
+        if m.ncoh and "damage" in fields:
+            d = m.edge_damage()[self.out_edges]
+            edge_f["damage"] = d
+            edge_f["broken"] = (d >= 1.0).astype(np.int32)
+        writer.write(t, node_f, cell_f, edge_f)
+
+    # --------------------------------------------------------------- summary
+    def fracture_summary(self) -> dict:
+        m = self.model
+        broken = {"intragranular": 0, "grain_boundary": 0}
+        length = {"intragranular": 0.0, "grain_boundary": 0.0}
+        damaged = {"intragranular": 0.0, "grain_boundary": 0.0}
+        if m.ncoh:
+            d = m.edge_damage()
+            for kind, name in ((INTRAGRANULAR, "intragranular"), (GRAIN_BOUNDARY, "grain_boundary")):
+                sel = m.coh_owned & (m.coh_kind == kind)
+                broken[name] = int((d[sel] >= 1).sum())
+                length[name] = float(m.coh_length[sel & (d >= 1)].sum())
+                damaged[name] = float(m.coh_length[sel & (d > 0) & (d < 1)].sum())
+        red = lambda x: self.comm.allreduce(x, op=MPI.SUM) if self.comm.size > 1 else x
+        broken = {k: red(v) for k, v in broken.items()}
+        length = {k: red(v) for k, v in length.items()}
+        damaged = {k: red(v) for k, v in damaged.items()}
+        total = sum(length.values())
+        return {"broken": broken, "crack_length_m": length,
+                "intergranular_fraction": length["grain_boundary"] / total if total > 0 else 0.0,
+                "damaged_length_m": damaged}
+
+    def zones(self) -> dict:
+        """Zone figures from the broken edges (see docs/theory.md for the definitions).
+
+        crushed_radius_m: outer radius of the ring of radial bins, starting at the borehole, in
+        which more than half of the edges are broken (0 if the first bin is not);
+        max_radial_crack_m: the largest radius of a broken edge beyond it, minus it;
+        circumferential_crack_length_m: broken edges in the outer third of the specimen whose
+        direction is within 30 degrees of the circumferential direction.
+        """
+        m, g = self.model, self.scene.geometry
+        if not m.ncoh:
+            return {"crushed_radius_m": 0.0, "max_radial_crack_m": 0.0, "circumferential_crack_length_m": 0.0}
+        c = np.asarray(g.center)
+        r = np.linalg.norm(m.coh_mid - c, axis=1)
+        broken = m.edge_damage() >= 1
+        own = m.coh_owned
+        outer = g.outer_radius if g.shape == "ring" else min(g.size) / 2
+        edges = np.linspace(g.inner_radius, outer, 21)
+        nb = np.histogram(r[own & broken], edges)[0]
+        na = np.histogram(r[own], edges)[0]
+        red = lambda x, op=MPI.SUM: self.comm.allreduce(x, op=op) if self.comm.size > 1 else x
+        nb, na = red(nb), red(na)
+        frac = nb / np.maximum(na, 1)
+        k = 0
+        while k < len(frac) and frac[k] > 0.5:
+            k += 1
+        crushed = float(edges[k]) if k > 0 else 0.0
+        rmax = float(r[own & broken].max()) if (own & broken).any() else 0.0
+        rmax = red(rmax, MPI.MAX)
+        radial = max(0.0, rmax - max(crushed, g.inner_radius)) if rmax > 0 else 0.0
+        radial_dir = (m.coh_mid - c) / np.maximum(r, TINY)[:, None]
+        circ = np.abs(np.einsum("ij,ij->i", m.coh_t, radial_dir)) < math.sin(math.radians(30))
+        sel = own & broken & circ & (r > g.inner_radius + 2 * (outer - g.inner_radius) / 3)
+        circumferential = red(float(m.coh_length[sel].sum()))
+        return {"crushed_radius_m": crushed, "max_radial_crack_m": radial, "circumferential_crack_length_m": circumferential}
