@@ -99,10 +99,11 @@ class FieldWriter:
 
     def _write_xdmf(self) -> None:
         parts = ['<?xml version="1.0"?>\n<Xdmf Version="3.0">\n  <Domain>\n']
-        grids = [("bulk", 3, self.total, self.cell_static, 1, 2)]
+        # meshio's TimeSeriesReader reads the last temporal collection: bulk goes last.
+        grids = [("bulk", 3, self.total, self.cell_static)]
         if self.has_edges:
-            grids.append(("cohesive", 2, self.etotal, self.edge_static, None, 3))
-        for name, per, rows, static, nodes_at, cells_at in grids:
+            grids.insert(0, ("cohesive", 2, self.etotal, self.edge_static))
+        for name, per, rows, static in grids:
             parts.append(f'    <Grid Name="{name}" GridType="Collection" CollectionType="Temporal">\n')
             for k, frame in enumerate(self.frames):
                 t = frame[0]

@@ -41,6 +41,8 @@ from pfdem.solver.model import Model
 TINY = 1e-30
 #: The run counts as unstable when K + U + C exceeds the external work by this factor (plus a floor).
 ENERGY_GROWTH = 1.5
+#: Steps before the energy-growth criterion applies (non-finite values are caught from step 1).
+WARMUP_STEPS = 20
 #: Steps between stability checks when no history row is due.
 CHECK_EVERY = 200
 
@@ -224,8 +226,10 @@ class Simulation:
         any_bad = self.comm.allreduce(local_bad, op=MPI.LOR) if self.comm.size > 1 else local_bad
         if not any_bad and energies is not None:
             kinetic, strain_e, coh_e, dissipated, w_ext = energies
+            self.max_work = max(getattr(self, "max_work", 0.0), abs(w_ext))
             held = kinetic + strain_e + coh_e
-            if held <= ENERGY_GROWTH * w_ext + 1e-9 * (abs(w_ext) + 1e-12):
+            # The first steps' energies are dominated by the start-up of central differences.
+            if step < WARMUP_STEPS or held <= ENERGY_GROWTH * self.max_work:
                 return energies
         self._raise_unstable(t, step, u, v)
 
@@ -254,14 +258,15 @@ class Simulation:
         m, part = self.model, self.part
         owned = m.owned_cells[np.argsort(part.cell_id[m.owned_cells])]
         self.out_cells = owned
-        static = {"grain": part.cell_grain[owned].astype(np.int32), "mineral": part.cell_mineral[owned].astype(np.int32)}
+        static = {"grain": part.cell_grain[owned].astype(np.int32), "mineral": part.cell_mineral[owned].astype(np.int32),
+                  "cell_id": part.cell_id[owned].astype(np.int32)}
         edge_xy, edge_static = None, None
         if m.ncoh:
             oe = np.flatnonzero(m.coh_owned)
             oe = oe[np.argsort(m.coh_id[oe])]
             self.out_edges = oe
             edge_xy = m.X[m.nodeA[oe]]
-            edge_static = {"kind": m.coh_kind[oe].astype(np.int32)}
+            edge_static = {"kind": m.coh_kind[oe].astype(np.int32), "edge_id": m.coh_id[oe].astype(np.int32)}
         writer = FieldWriter(out, self.comm, part.cell_xy[owned], static, edge_xy, edge_static)
         hist = {}
         if self.comm.rank == 0:

@@ -1,0 +1,88 @@
+"""The elastic ring (model "none", homogeneous, pulse load) against the 1D axisymmetric reference."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from axisymmetric import radial_velocity
+from conftest import run_pfdem
+from pfdem.laws.loads import TableLoad
+from pfdem.scene import load_scene
+
+GAUGES = (3e-3, 5e-3, 7e-3)
+T_END = 3e-6
+#: A smooth pulse, p = 100 MPa sin^2(pi t / 2 us) for t < 2 us (401 rows), as a load table.
+PULSE = Path(__file__).parent / "data" / "sin2-pulse.csv"
+
+
+def ring_scene(h):
+    return ["microstructure.kind='homogeneous'", "interfaces.model='none'", "explosive.load='table'",
+            f"explosive.file='{PULSE}'",
+            f"geometry.h_inner={h}", f"geometry.h_outer={h}", f"t_end={T_END}", "output.every=0",
+            "output.history_every=0.02e-6", "gauges=[{name='r3', position=[3e-3, 0.0]}, "
+            "{name='r5', position=[5e-3, 0.0]}, {name='r7', position=[7e-3, 0.0]}]"]
+
+
+def run_ring(tmp_path, h, ranks=1):
+    args = []
+    for s in ring_scene(h):
+        args += ["--set", s]
+    out = tmp_path / f"ring{h}-{ranks}"
+    r = run_pfdem("run", "paper-baseline", "-o", str(out), "-q", *args, ranks=ranks)
+    assert r.returncode == 0, r.stderr
+    g = np.genfromtxt(out / "gauges.csv", delimiter=",", names=True, dtype=None, encoding=None)
+    e = np.genfromtxt(out / "energy.csv", delimiter=",", names=True)
+    return out, g, e
+
+
+@pytest.fixture(scope="module")
+def reference():
+    s = load_scene("paper-baseline", ring_scene(0.5e-3))
+    f = np.array([m.area_fraction for m in s.minerals])
+    E = f @ [m.youngs_modulus for m in s.minerals]
+    nu = f @ [m.poisson_ratio for m in s.minerals]
+    rho = f @ [m.density for m in s.minerals]
+    load = TableLoad(s.explosive)
+    t, v = radial_velocity(s.geometry.inner_radius, s.geometry.outer_radius, E, nu, rho, load, T_END, GAUGES, 0.02e-6)
+    c = np.sqrt(E * (1 - nu) / ((1 + nu) * (1 - 2 * nu)) / rho)
+    return t, v, c, s.geometry.inner_radius
+
+
+def errors(g, reference):
+    t_ref, v_ref, _, _ = reference
+    out = []
+    for k, name in enumerate(("r3", "r5", "r7")):
+        rows = g[g["gauge"] == name]
+        v = np.interp(t_ref, rows["t"], rows["vx"])
+        out.append(np.linalg.norm(v - v_ref[:, k]) / np.linalg.norm(v_ref[:, k]))
+    return np.array(out)
+
+
+def test_radial_velocity_matches_the_axisymmetric_reference_and_converges(tmp_path, reference):
+    _, g1, e1 = run_ring(tmp_path, 0.5e-3)
+    _, g2, _ = run_ring(tmp_path, 0.25e-3)
+    err1, err2 = errors(g1, reference), errors(g2, reference)
+    assert (err1 < 0.05).all(), err1
+    assert (err2 < err1).all(), (err1, err2)
+    # Energy balance of the elastic run, once the external work is 1 % of its peak (before that the
+    # ratio divides start-up round-off by almost nothing).
+    assert np.abs(e1["balance_error"][e1["external_work"] > 0.01 * e1["external_work"].max()]).max() < 0.01
+
+
+def test_wave_arrives_at_the_gauges_at_the_p_wave_speed(tmp_path, reference):
+    _, g, _ = run_ring(tmp_path, 0.25e-3)
+    _, _, c, a = reference
+    for name, r in zip(("r3", "r5", "r7"), GAUGES):
+        rows = g[g["gauge"] == name]
+        speed = np.abs(rows["vx"])
+        arrival = rows["t"][np.argmax(speed > 0.01 * speed.max())]
+        assert arrival == pytest.approx((r - a) / c, abs=0.15e-6)
+
+
+def test_continuous_mesh_on_two_ranks_equals_serial(tmp_path):
+    _, g1, e1 = run_ring(tmp_path, 0.5e-3, ranks=1)
+    _, g2, e2 = run_ring(tmp_path, 0.5e-3, ranks=2)
+    for k in ("ux", "vx", "sxx", "srr"):
+        assert np.abs(g1[k] - g2[k]).max() <= 1e-9 * np.abs(g1[k]).max(), k
+    assert np.allclose(e1["external_work"], e2["external_work"], rtol=1e-9, atol=0)

@@ -1,0 +1,162 @@
+"""The constitutive laws against hand calculations: CST patch test, cohesive law, JWL."""
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from pfdem.laws import cohesive as law
+from pfdem.laws.elasticity import cst_gradients, cst_internal_forces, cst_strain, lame, plane_strain_stress, von_mises
+from pfdem.laws.jwl import isentrope, jwl_pressure
+from pfdem.laws.loads import JWLLoad, PulseLoad
+from pfdem.scene import load_scene
+
+
+# ----------------------------------------------------------------------------- CST
+def test_patch_test_uniform_strain_is_exact():
+    rng = np.random.default_rng(1)
+    xy = rng.random((50, 3, 2))
+    clockwise = np.cross(xy[:, 1] - xy[:, 0], xy[:, 2] - xy[:, 0]) < 0
+    xy[clockwise] = xy[clockwise][:, [0, 2, 1]]
+    grad_u = np.array([[2e-3, -1e-3], [4e-3, -3e-3]])  # du_i/dx_j
+    u = xy @ grad_u.T + np.array([1e-4, -2e-4])
+    area, grad = cst_gradients(xy)
+    assert (area > 0).all()
+    strain = cst_strain(grad, u)
+    expected = [grad_u[0, 0], grad_u[1, 1], grad_u[0, 1] + grad_u[1, 0]]
+    assert np.allclose(strain, expected, rtol=1e-12, atol=1e-15)
+
+
+def test_patch_of_triangles_in_uniform_stress_is_in_equilibrium_at_the_inner_node():
+    # Four triangles around an interior node: the internal forces there cancel.
+    centre = np.array([0.3, 0.4])
+    ring = np.array([[0, 0], [1, 0], [1, 1], [0, 1]], float)
+    xy = np.array([[ring[i], ring[(i + 1) % 4], centre] for i in range(4)])
+    area, grad = cst_gradients(xy)
+    u = xy @ np.array([[1e-3, 2e-4], [5e-4, -7e-4]]).T
+    lam, mu = lame(60e9, 0.25)
+    stress = plane_strain_stress(cst_strain(grad, u), lam, mu)
+    f = cst_internal_forces(grad, area, stress)
+    assert np.allclose(f[:, 2].sum(0), 0, atol=1e-9 * np.abs(f).max())
+    assert np.allclose(stress, stress[0])
+
+
+def test_plane_strain_hooke_and_von_mises():
+    lam, mu = lame(60e9, 0.25)
+    assert lam == pytest.approx(24e9) and mu == pytest.approx(24e9)
+    s = plane_strain_stress(np.array([1e-3, 0, 0]), lam, mu)
+    assert s == pytest.approx([72e6, 24e6, 0])
+    # Pure shear: von Mises = sqrt(3) |s_xy|
+    assert von_mises(np.array([0.0, 0.0, 10e6]), 0.25) == pytest.approx(np.sqrt(3) * 10e6)
+
+
+# ------------------------------------------------------------------------ cohesive
+K, TN, TS, G = 1e15, 30e6, 60e6, 50.0
+
+
+def drive(dn_path, ds_path, kn=K, ks=K, gI=G, gII=G):
+    """Apply a separation history point by point; return tractions, damage and the work done."""
+    d = np.zeros(1)
+    arr = lambda x: np.array([x], float)
+    work, t_old, d_old = 0.0, (0.0, 0.0), (0.0, 0.0)
+    out = []
+    for dn, ds in zip(dn_path, ds_path):
+        d = law.update_damage(arr(dn), arr(ds), d, arr(kn), arr(ks), arr(TN), arr(TS), arr(gI), arr(gII))
+        tn, ts = law.tractions(arr(dn), arr(ds), d, arr(kn), arr(ks))
+        work += 0.5 * ((t_old[0] + tn[0]) * (dn - d_old[0]) + (t_old[1] + ts[0]) * (ds - d_old[1]))
+        t_old, d_old = (tn[0], ts[0]), (dn, ds)
+        out.append((tn[0], ts[0], d[0]))
+    return np.array(out), work
+
+
+def test_pure_opening_follows_the_bilinear_law_and_dissipates_G():
+    d0 = TN / K
+    df = 2 * G / TN
+    path = np.linspace(0, 1.2 * df, 4001)
+    res, work = drive(path, np.zeros_like(path))
+    tn = res[:, 0]
+    expected = np.where(path <= d0, K * path, np.clip(TN * (df - path) / (df - d0), 0, None))
+    assert np.allclose(tn, expected, atol=1e-6 * TN)
+    assert res[-1, 2] == 1.0
+    assert work == pytest.approx(G, rel=1e-5)
+
+
+def test_pure_shear_dissipates_G_either_sign():
+    df = 2 * G / TS
+    path = -np.linspace(0, 1.1 * df, 4001)
+    res, work = drive(np.zeros_like(path), path)
+    assert res[-1, 2] == 1.0 and res[-1, 1] == 0.0
+    assert work == pytest.approx(G, rel=1e-5)
+
+
+def test_mixed_mode_with_equal_energies_dissipates_G_whatever_the_mix():
+    for angle in (15, 45, 75):
+        r = np.linspace(0, 5 * G / TN, 8001)
+        res, work = drive(r * np.cos(np.radians(angle)), r * np.sin(np.radians(angle)))
+        assert res[-1, 2] == 1.0
+        assert work == pytest.approx(G, rel=1e-5)
+
+
+def test_unloading_goes_back_to_the_origin_with_the_damaged_stiffness():
+    d0, df = TN / K, 2 * G / TN
+    peak = d0 + 0.4 * (df - d0)
+    path = np.concatenate([np.linspace(0, peak, 2001), np.linspace(peak, 0, 2001), np.linspace(0, peak, 2001)])
+    res, _ = drive(path, np.zeros_like(path))
+    damage = res[2000, 2]
+    assert damage == pytest.approx(df * (peak - d0) / (peak * (df - d0)))
+    unload = res[2001:4002]
+    assert np.allclose(unload[:, 0], (1 - damage) * K * path[2001:4002])
+    assert np.allclose(unload[:, 2], damage)  # irreversible, no growth while unloading or reloading below the peak
+    assert res[-1, 0] == pytest.approx(res[2000, 0])
+
+
+def test_compression_is_never_damaged_and_a_broken_edge_resists_closing():
+    res, _ = drive(-np.linspace(0, 1e-6, 100), np.zeros(100))
+    assert res[-1, 2] == 0.0 and res[-1, 0] == pytest.approx(-K * 1e-6)
+    df = 2 * G / TN
+    path = np.concatenate([np.linspace(0, 1.2 * df, 5000), np.linspace(1.2 * df, -1e-7, 5000)])
+    res, _ = drive(path, np.zeros_like(path))
+    assert res[4999, 2] == 1.0 and res[4999, 0] == 0.0
+    assert res[-1, 0] == pytest.approx(-K * 1e-7)
+
+
+def test_too_soft_penalty_is_raised_to_make_softening_possible():
+    g = 0.5
+    k = law.consistent_stiffness(np.array([1.2e15]), 60e6, g)
+    assert k[0] == pytest.approx(60e6**2 / g)
+    path = np.linspace(0, 3 * g / 60e6, 8001)
+    res, work = drive(np.zeros_like(path), path, ks=k[0], gI=g, gII=g)
+    assert res[-1, 2] == 1.0 and work == pytest.approx(g, rel=1e-5)
+    assert law.consistent_stiffness(np.array([1e18]), 60e6, g)[0] == 1e18
+
+
+# ----------------------------------------------------------------------------- JWL
+PETN = dict(A=5.86e11, B=2.16e10, R1=5.81, R2=1.77, omega=0.282)
+
+
+def test_jwl_constant_volume_explosion_pressure_of_petn():
+    assert jwl_pressure(1.0, 7.38e9, **PETN) == pytest.approx(6.85e9, rel=2e-3)
+
+
+def test_isentrope_against_an_independent_integration():
+    iso = isentrope(E0=7.38e9, **PETN)
+    sol = solve_ivp(lambda v, e: -jwl_pressure(v, e, **PETN), (1.0, 50.0), [7.38e9], rtol=1e-11, atol=1.0, dense_output=True)
+    for v in (1.5, 3.0, 10.0, 40.0):
+        assert iso.pressure(v) == pytest.approx(jwl_pressure(v, sol.sol(v)[0], **PETN), rel=1e-7)
+    v = np.geomspace(1, 1e3, 200)
+    assert np.all(np.diff(iso.pressure(v)) < 0)
+
+
+def test_fill_volume_for_the_initial_pressure_and_the_load_ramp():
+    e = load_scene("paper-baseline").explosive
+    load = JWLLoad(e)
+    assert load.isentrope.pressure(load.v1) == pytest.approx(1.6e9, rel=1e-9)
+    assert 1.5 < load.v1 < 2.1
+    assert load(0.5e-6, 1.0) == pytest.approx(0.8e9, rel=1e-9)
+    assert load(2e-6, 1.2) < load(2e-6, 1.1) < load(2e-6, 1.0) == pytest.approx(1.6e9, rel=1e-9)
+
+
+def test_pulse_shape():
+    e = load_scene("paper-baseline", ["explosive.load='pulse'", "explosive.peak_pressure=1e8"]).explosive
+    p = PulseLoad(e)
+    assert p(0.5e-6) == pytest.approx(0.5e8) and p(1e-6) == pytest.approx(1e8)
+    assert p(1e-6 + 5e-6) == pytest.approx(1e8 / np.e)

@@ -1,0 +1,100 @@
+"""`pfdem run` end to end: outputs, serial = 2 ranks, instability and bad input exits."""
+
+import json
+
+import h5py
+import meshio
+import numpy as np
+import pytest
+
+from conftest import run_pfdem
+
+SHORT = ["--set", "t_end=1.5e-6", "--set", "output.every=0.5e-6", "--set", "geometry.h_outer=1.2e-3"]
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    out = {}
+    for ranks in (1, 2):
+        d = tmp_path_factory.mktemp(f"run{ranks}")
+        r = run_pfdem("run", "paper-baseline", "-o", str(d), "-q", *SHORT, ranks=ranks)
+        assert r.returncode == 0, r.stderr
+        out[ranks] = d
+    return out
+
+
+def cohesive_by_id(path):
+    with h5py.File(path / "fields.h5", "r") as f:
+        ids = f["cohesive/edge_id"][:]
+        last = sorted(f["frames"])[-1]
+        broken = f[f"frames/{last}/broken"][:]
+    return dict(zip(ids.tolist(), broken.tolist()))
+
+
+def test_every_contract_file_is_written(runs):
+    d = runs[1]
+    for name in ("scene.toml", "fields.h5", "fields.xdmf", "gauges.csv", "energy.csv", "load.csv", "summary.json"):
+        assert (d / name).stat().st_size > 0, name
+    assert (d / "gauges.csv").read_text().splitlines()[0] == "t,gauge,x,y,ux,uy,vx,vy,sxx,syy,sxy,srr,stt"
+    assert (d / "energy.csv").read_text().splitlines()[0] == "t,kinetic,strain,cohesive_elastic,dissipated,external_work,balance_error"
+    assert (d / "load.csv").read_text().splitlines()[0] == "t,volume_ratio,pressure"
+    s = json.loads((d / "summary.json").read_text())
+    for key in ("pfdem_version", "scene", "ranks", "cells", "nodes", "cohesive_edges", "grains", "dt", "steps", "t_end",
+                "wall_time_s", "stepping_time_s", "cell_steps_per_s", "fracture", "zones", "energy", "gauges"):
+        assert key in s
+    assert s["steps"] * s["dt"] == pytest.approx(1.5e-6)
+    assert set(s["fracture"]) >= {"broken", "crack_length_m", "intergranular_fraction", "damaged_length_m"}
+
+
+def test_fields_open_as_a_time_series_with_both_grids(runs):
+    d = runs[2]
+    with meshio.xdmf.TimeSeriesReader(d / "fields.xdmf") as reader:
+        points, cells = reader.read_points_cells()
+        times = [reader.read_data(k)[0] for k in range(reader.num_steps)]
+        _, point_data, cell_data = reader.read_data(reader.num_steps - 1)
+    assert times == pytest.approx([0, 0.5e-6, 1.0e-6, 1.5e-6], abs=2e-9)  # frames fall on the first step at or after each time
+    assert point_data["displacement"].shape == (len(points), 2)
+    text = (d / "fields.xdmf").read_text()
+    assert 'Grid Name="cohesive"' in text and 'Name="damage"' in text and 'Name="von_mises"' in text
+
+
+def test_two_ranks_equal_serial(runs):
+    a = np.genfromtxt(runs[1] / "gauges.csv", delimiter=",", names=True, dtype=None, encoding=None)
+    b = np.genfromtxt(runs[2] / "gauges.csv", delimiter=",", names=True, dtype=None, encoding=None)
+    for k in ("ux", "uy", "vx", "vy", "sxx", "syy", "sxy"):
+        scale = np.abs(a[k]).max()
+        assert np.abs(a[k] - b[k]).max() <= 1e-9 * scale, k
+    assert cohesive_by_id(runs[1]) == cohesive_by_id(runs[2])
+    sa, sb = (json.loads((runs[r] / "summary.json").read_text()) for r in (1, 2))
+    assert sa["fracture"]["broken"] == sb["fracture"]["broken"]
+    assert sum(sa["fracture"]["broken"].values()) > 0
+
+
+def test_load_csv_follows_the_jwl_isentrope(runs):
+    from pfdem.laws.loads import JWLLoad
+    from pfdem.scene import load_scene
+
+    load = JWLLoad(load_scene("paper-baseline").explosive)
+    rows = np.loadtxt(runs[1] / "load.csv", delimiter=",", skiprows=1)
+    t, ratio, p = rows.T
+    assert np.allclose(p, [load(a, b) for a, b in zip(t, ratio)], rtol=1e-12)
+    assert ratio[-1] > 1.0  # the hole grows
+
+
+def test_energy_balance_with_fracture(runs):
+    e = np.genfromtxt(runs[1] / "energy.csv", delimiter=",", names=True)
+    late = e["external_work"] > 0.01 * e["external_work"].max()
+    assert np.abs(e["balance_error"][late]).max() < 0.01
+    assert e["dissipated"][-1] > 0
+
+
+def test_a_time_step_four_times_too_large_stops_with_exit_3(tmp_path):
+    r = run_pfdem("run", "paper-baseline", "-o", str(tmp_path / "x"), "-q", "--set", "solver.cfl=4", "--set", "t_end=1e-6")
+    assert r.returncode == 3, r.stderr
+    assert "unstable at step" in r.stderr and "solver.cfl = 4" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_bad_scene_for_run_exits_2_and_writes_nothing(tmp_path):
+    r = run_pfdem("run", "paper-baseline", "-o", str(tmp_path / "y"), "--set", "solver.cfl=-1")
+    assert r.returncode == 2 and "solver.cfl" in r.stderr
+    assert not (tmp_path / "y").exists()
