@@ -56,15 +56,22 @@ K, TN, TS, G = 1e15, 30e6, 60e6, 50.0
 def drive(dn_path, ds_path, kn=K, ks=K, gI=G, gII=G):
     """Apply a separation history point by point; return tractions, damage and the work done."""
     d = np.zeros(1)
-    arr = lambda x: np.array([x], float)
+    arr = lambda x: np.atleast_1d(np.asarray(x, float))
     work, t_old, d_old = 0.0, (0.0, 0.0), (0.0, 0.0)
+    dissipated = 0.0
     out = []
     for dn, ds in zip(dn_path, ds_path):
+        before = d
         d = law.update_damage(arr(dn), arr(ds), d, arr(kn), arr(ks), arr(TN), arr(TS), arr(gI), arr(gII))
+        psi0 = law.undamaged_energy(arr([dn, d_old[0]]), arr([ds, d_old[1]]), kn, ks).mean()
+        dissipated += float(psi0 * (d - before)[0])
         tn, ts = law.tractions(arr(dn), arr(ds), d, arr(kn), arr(ks))
         work += 0.5 * ((t_old[0] + tn[0]) * (dn - d_old[0]) + (t_old[1] + ts[0]) * (ds - d_old[1]))
         t_old, d_old = (tn[0], ts[0]), (dn, ds)
         out.append((tn[0], ts[0], d[0]))
+    # The solver's dissipation (psi_0 dD, midpoint rule) is the tractions' work less what the springs still hold.
+    stored = float(law.stored_energy(arr(dn), arr(ds), d, arr(kn), arr(ks))[0])
+    assert dissipated == pytest.approx(work - stored, rel=1e-4, abs=1e-9 * G)
     return np.array(out), work
 
 

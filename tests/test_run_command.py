@@ -98,3 +98,12 @@ def test_bad_scene_for_run_exits_2_and_writes_nothing(tmp_path):
     r = run_pfdem("run", "paper-baseline", "-o", str(tmp_path / "y"), "--set", "solver.cfl=-1")
     assert r.returncode == 2 and "solver.cfl" in r.stderr
     assert not (tmp_path / "y").exists()
+
+
+def test_summary_ppv_is_the_gauge_peak_velocity(runs):
+    s = json.loads((runs[1] / "summary.json").read_text())
+    g = np.genfromtxt(runs[1] / "gauges.csv", delimiter=",", names=True, dtype=None, encoding=None)
+    rows = g[g["gauge"] == "r4"]
+    assert s["gauges"]["r4"]["ppv_m_s"] == pytest.approx(np.hypot(rows["vx"], rows["vy"]).max())
+    e = s["energy"]
+    assert e["dissipated"] > 0 and e["max_abs_balance_error"] < 0.01

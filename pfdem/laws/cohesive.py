@@ -69,3 +69,11 @@ def stored_energy(dn, ds, damage, kn, ks):
     """Elastic energy per unit area held by the damaged springs: (t_n d_n + t_s d_s) / 2, J/m^2."""
     tn, ts = tractions(dn, ds, damage, kn, ks)
     return 0.5 * (tn * dn + ts * ds)
+
+
+def undamaged_energy(dn, ds, kn, ks):
+    """psi_0 = (K_n <d_n>^2 + K_s d_s^2) / 2: the energy damage acts on, J/m^2.
+
+    The dissipation of an increment dD is psi_0 dD (= -dpsi/dD dD).
+    """
+    return 0.5 * (kn * np.maximum(dn, 0.0) ** 2 + ks * ds**2)

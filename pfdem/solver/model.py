@@ -159,11 +159,15 @@ class Model:
         e = law.stored_energy(dn, ds, self.damage, self.kn, self.ks) * self.weight
         return float(e.reshape(-1, 2)[self.coh_owned].sum())
 
-    def cohesive_power_terms(self, dn, ds):
-        """Owned edges' w t_n and w t_s per point, for the incremental cohesive work."""
-        tn, ts = law.tractions(dn, ds, self.damage, self.kn, self.ks)
-        mask = np.repeat(self.coh_owned, 2)
-        return tn * self.weight * mask, ts * self.weight * mask
+    def dissipation(self, dn, ds, dn_old, ds_old, damage_old) -> float:
+        """Energy dissipated on owned edges by the last damage increment, J/m:
+        sum w psi_0 (D - D_old), psi_0 at the mean of the old and new separations (midpoint rule)."""
+        grew = np.flatnonzero((self.damage > damage_old) & np.repeat(self.coh_owned, 2))
+        if len(grew) == 0:
+            return 0.0
+        psi0 = 0.5 * (law.undamaged_energy(dn[grew], ds[grew], self.kn[grew], self.ks[grew])
+                      + law.undamaged_energy(dn_old[grew], ds_old[grew], self.kn[grew], self.ks[grew]))
+        return float(np.sum(self.weight[grew] * psi0 * (self.damage[grew] - damage_old[grew])))
 
     def edge_damage(self) -> np.ndarray:
         """Damage of each cohesive edge: the mean of its two integration points."""

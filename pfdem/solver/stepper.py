@@ -10,8 +10,12 @@ over all ranks once. Energies (J per m of thickness):
 
 * external work W = sum over steps of (f_ext_n + f_ext_{n+1})/2 . (u_{n+1} - u_n);
 * kinetic K = 1/2 sum m v^2 with v_n = v_{n-1/2} + dt/2 a_n, strain U = 1/2 sum A s:e;
-* cohesive work W_c = sum (t_n + t_{n+1})/2 . (d_{n+1} - d_n) w at the integration
-  points; cohesive_elastic C = the springs' stored energy; dissipated D = W_c - C;
+* cohesive_elastic C = sum w psi, the springs' stored energy,
+  psi = ((1 - D [d_n > 0]) K_n d_n^2 + (1 - D) K_s d_s^2) / 2;
+* dissipated D = sum w psi_0 dD over the steps (psi_0 at the step's mid-separation),
+  psi_0 = (K_n <d_n>^2 + K_s d_s^2)/2 the
+  undamaged tensile energy (the rate -dpsi/dD dD of a damage model: never negative,
+  and exactly G per unit area for a complete failure);
 * balance_error = (W - K - U - C - D) / max(W, tiny).
 
 Each step makes one ghost exchange (u) and, for the JWL load, one reduction (the
@@ -145,11 +149,8 @@ class Simulation:
         acc = (f_int + f_ext) * inv_mass[:, None]
         v_half = 0.5 * dt * acc
         w_ext = 0.0
-        w_coh = 0.0
-        if m.ncoh:
-            pt_mask = np.repeat(m.coh_owned, 2)
-            dn_old, ds_old = coh_state
-            tn_old, ts_old = m.cohesive_power_terms(dn_old, ds_old)
+        w_coh = 0.0  # energy dissipated by damage growth on owned edges
+        separation = coh_state
         writer, hist = self._open_outputs(out)
         every = scene.output.every
         hevery = scene.output.history_every
@@ -167,13 +168,13 @@ class Simulation:
             self.exchange.refresh(u)
             ratio = self.volume_ratio(u)
             f_ext_old = f_ext
+            damage_old = m.damage
             f_int, f_ext, p, bulk_state, coh_state = self.forces(u, t, ratio)
             w_ext += 0.5 * float(np.sum((f_ext_old[adv] + f_ext[adv]) * du[adv]))
             if m.ncoh:
-                dn, ds = coh_state
-                tn, ts = m.cohesive_power_terms(dn, ds)
-                w_coh += 0.5 * float(np.sum((tn_old + tn) * (dn - dn_old) + (ts_old + ts) * (ds - ds_old)))
-                dn_old, ds_old, tn_old, ts_old = dn, ds, tn, ts
+                if m.damage is not damage_old:
+                    w_coh += m.dissipation(*coh_state, *separation, damage_old)
+                separation = coh_state
             acc = (f_int + f_ext) * inv_mass[:, None]
             v_now = v_half + 0.5 * dt * acc
             v_half = v_half + dt * acc
@@ -215,8 +216,8 @@ class Simulation:
         coh_e = m.cohesive_energy(*coh_state) if m.ncoh else 0.0
         local = np.array([kinetic, strain_e, coh_e, w_coh, w_ext])
         total = self.comm.allreduce(local, op=MPI.SUM) if self.comm.size > 1 else local
-        kinetic, strain_e, coh_e, w_coh, w_ext = total
-        return kinetic, strain_e, coh_e, w_coh - coh_e, w_ext
+        kinetic, strain_e, coh_e, dissipated, w_ext = total
+        return kinetic, strain_e, coh_e, dissipated, w_ext
 
     def _check(self, t, step, u, v, bulk_state, coh_state, w_ext, w_coh):
         m = self.model
@@ -298,7 +299,7 @@ class Simulation:
         if not hasattr(self, "ppv"):
             self.ppv = {g.name: 0.0 for g in self.scene.gauges}
         for r in rows:
-            self.ppv[r[0]] = max(self.ppv[r[0]], math.hypot(r[6], r[7]))
+            self.ppv[r[0]] = max(self.ppv[r[0]], math.hypot(r[5], r[6]))  # (vx, vy)
 
     def _frame(self, writer, t, u, v, bulk_state):
         m, fields = self.model, set(self.scene.output.fields)
