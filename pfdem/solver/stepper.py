@@ -168,7 +168,7 @@ class Simulation:
             self.exchange.refresh(u)
             ratio = self.volume_ratio(u)
             f_ext_old = f_ext
-            damage_old = m.damage
+            damage_old = m.damage if m.ncoh else None
             f_int, f_ext, p, bulk_state, coh_state = self.forces(u, t, ratio)
             w_ext += 0.5 * float(np.sum((f_ext_old[adv] + f_ext[adv]) * du[adv]))
             if m.ncoh:
