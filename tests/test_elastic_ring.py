@@ -86,3 +86,25 @@ def test_continuous_mesh_on_two_ranks_equals_serial(tmp_path):
     for k in ("ux", "vx", "sxx", "srr"):
         assert np.abs(g1[k] - g2[k]).max() <= 1e-9 * np.abs(g1[k]).max(), k
     assert np.allclose(e1["external_work"], e2["external_work"], rtol=1e-9, atol=0)
+
+
+def test_viscous_damping_dissipates_and_keeps_the_balance(tmp_path):
+    args = []
+    for s in ring_scene(0.5e-3) + ["solver.damping=0.1"]:
+        args += ["--set", s]
+    out = tmp_path / "damped"
+    r = run_pfdem("run", "paper-baseline", "-o", str(out), "-q", *args)
+    assert r.returncode == 0, r.stderr
+    e = np.genfromtxt(out / "energy.csv", delimiter=",", names=True)
+    late = e["external_work"] > 0.01 * e["external_work"].max()
+    assert np.abs(e["balance_error"][late]).max() < 0.01
+    assert e["dissipated"][-1] > 0.01 * e["external_work"].max()  # no cohesive edges: all of it is viscous
+    summary = __import__("json").loads((out / "summary.json").read_text())
+    # dt_stable shrinks by sqrt(1 + xi^2) - xi
+    undamped = tmp_path / "undamped"
+    args0 = []
+    for s in ring_scene(0.5e-3):
+        args0 += ["--set", s]
+    run_pfdem("run", "paper-baseline", "-o", str(undamped), "-q", *args0)
+    s0 = __import__("json").loads((undamped / "summary.json").read_text())
+    assert summary["dt_stable_estimate"] == pytest.approx(s0["dt_stable_estimate"] * (np.sqrt(1.01) - 0.1), rel=1e-9)

@@ -107,3 +107,12 @@ def test_summary_ppv_is_the_gauge_peak_velocity(runs):
     assert s["gauges"]["r4"]["ppv_m_s"] == pytest.approx(np.hypot(rows["vx"], rows["vy"]).max())
     e = s["energy"]
     assert e["dissipated"] > 0 and e["max_abs_balance_error"] < 0.01
+
+
+def test_dissipation_is_G_per_unit_length_of_crack(runs):
+    # Equal energies G = 0.5 J/m^2 on every edge: a broken edge has dissipated exactly G L,
+    # a partly damaged one less than that.
+    s = json.loads((runs[1] / "summary.json").read_text())
+    broken = sum(s["fracture"]["crack_length_m"].values())
+    damaged = sum(s["fracture"]["damaged_length_m"].values())
+    assert 0.5 * broken <= s["energy"]["dissipated"] * (1 + 1e-3) <= 0.5 * (broken + damaged) * (1 + 1e-3) + 1e-12

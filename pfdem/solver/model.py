@@ -63,7 +63,7 @@ class Model:
             order = np.argsort(part.vertex_id)
             self.cell_nodes = order[np.searchsorted(part.vertex_id, part.cell_vertices, sorter=order)]
             self.X = part.vertex_xy.copy()
-            self.bulk_cells = np.arange(ncell)
+            self.bulk_cells = np.argsort(part.cell_id, kind="stable")  # serial order: rank-independent sums
             self.advanced = np.flatnonzero(part.vertex_owned)
         self.nnodes = len(self.X)
         self.mass = np.bincount(self.cell_nodes[self.bulk_cells].ravel(),
@@ -88,6 +88,10 @@ class Model:
         ca, cb = local[pos[both_local, 0]], local[pos[both_local, 1]]
         touches_owned = part.owned[ca] | part.owned[cb]
         edges, ca, cb = edges[touches_owned], ca[touches_owned], cb[touches_owned]
+        # Serial-id order: every node then sums its forces in the same order on any number of
+        # ranks, so that results agree to the last bit (fracture amplifies any round-off).
+        order = np.argsort(part.edge_id[edges], kind="stable")
+        edges, ca, cb = edges[order], ca[order], cb[order]
         self.coh_edge = edges
         self.coh_owned = part.edge_owned[edges]
         self.coh_kind = part.edge_kind[edges]
@@ -154,6 +158,20 @@ class Model:
         self._scatter(f, self.nodeB.ravel(), -force.reshape(-1, 2))
         return dn, ds
 
+    def viscous_forces(self, v, beta: float, f) -> None:
+        """Add stiffness-proportional damping, f -= beta K v: the bulk stiffness and the cohesive
+        springs at their current damage, applied to the velocities (beta = 2 xi / omega_max)."""
+        fd = np.zeros_like(f)
+        self.bulk(v, fd)
+        if self.ncoh:
+            dvn, dvs = self.separations(v)
+            tn, ts = law.tractions(dvn, dvs, self.damage, self.kn, self.ks)
+            tn, ts = (tn * self.weight).reshape(-1, 2), (ts * self.weight).reshape(-1, 2)
+            force = tn[..., None] * self.coh_n[:, None, :] + ts[..., None] * self.coh_t[:, None, :]
+            self._scatter(fd, self.nodeA.ravel(), force.reshape(-1, 2))
+            self._scatter(fd, self.nodeB.ravel(), -force.reshape(-1, 2))
+        f += beta * fd
+
     def cohesive_energy(self, dn, ds) -> float:
         """Elastic energy held by the owned edges' springs, sum w (t_n d_n + t_s d_s)/2, J/m."""
         e = law.stored_energy(dn, ds, self.damage, self.kn, self.ks) * self.weight
@@ -187,6 +205,8 @@ class Model:
         else:
             keep = part.owned[cells]
         hole, cells = hole[keep], cells[keep]
+        order = np.argsort(part.edge_id[hole], kind="stable")
+        hole, cells = hole[order], cells[order]
         va, vb = part.edge_vertices[hole, 0], part.edge_vertices[hole, 1]
         ka = np.argmax(part.cell_vertices[cells] == va[:, None], axis=1)
         kb = np.argmax(part.cell_vertices[cells] == vb[:, None], axis=1)
@@ -197,13 +217,13 @@ class Model:
         self.hole_counted = part.owned[cells]
         self.hole_area0 = None
 
-    def borehole_area(self, x) -> float:
-        """This rank's share of the hole's area from the current wall, -1/2 sum (x_a y_b - x_b y_a).
+    def borehole_area_terms(self, x) -> np.ndarray:
+        """This rank's terms of the hole's area from the current wall, -1/2 (x_a y_b - x_b y_a) per edge.
 
         The wall edges run clockwise around the hole when taken in their cells' ccw order.
         """
         a, b = x[self.hole_nodes[self.hole_counted, 0]], x[self.hole_nodes[self.hole_counted, 1]]
-        return float(-0.5 * np.sum(a[:, 0] * b[:, 1] - b[:, 0] * a[:, 1]))
+        return -0.5 * (a[:, 0] * b[:, 1] - b[:, 0] * a[:, 1])
 
     def pressure_forces(self, x, p: float, f):
         """Pressure p on the current wall: each edge node gets -p (L/2) n_out = -(p/2) (dy, -dx)."""

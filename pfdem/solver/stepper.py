@@ -15,7 +15,7 @@ over all ranks once. Energies (J per m of thickness):
 * dissipated D = sum w psi_0 dD over the steps (psi_0 at the step's mid-separation),
   psi_0 = (K_n <d_n>^2 + K_s d_s^2)/2 the
   undamaged tensile energy (the rate -dpsi/dD dD of a damage model: never negative,
-  and exactly G per unit area for a complete failure);
+  and exactly G per unit area for a complete failure), plus the work of viscous damping;
 * balance_error = (W - K - U - C - D) / max(W, tiny).
 
 Each step makes one ghost exchange (u) and, for the JWL load, one reduction (the
@@ -59,7 +59,11 @@ class Simulation:
         self.load = make_load(scene.explosive, scene.base_dir)
         omega2 = comm.allreduce(self.model.stiffness_bound(), op=MPI.MAX)
         self.omega_max = math.sqrt(omega2)
-        self.dt_stable = 2.0 / self.omega_max
+        xi = scene.solver.damping
+        # Stiffness-proportional damping with ratio xi at omega_max: beta = 2 xi / omega_max, and
+        # the central-difference limit becomes dt <= (2 / omega_max) (sqrt(1 + xi^2) - xi).
+        self.beta = 2.0 * xi / self.omega_max
+        self.dt_stable = 2.0 / self.omega_max * (math.sqrt(1.0 + xi * xi) - xi)
         self.dt = scene.solver.cfl * self.dt_stable
         self.nsteps = max(1, int(math.ceil(scene.t_end / self.dt - 1e-9)))
         self.dt = scene.t_end / self.nsteps
@@ -126,19 +130,28 @@ class Simulation:
         m.pressure_forces(m.X + u, p, f_ext)
         return f_int, f_ext, p, (strain, stress), (dn, ds)
 
+    def hole_area(self, x) -> float:
+        """The borehole's area, summed exactly: each edge's term in units of area_unit as an
+        int64, so the total is the same to the last bit however the edges are partitioned."""
+        terms = self.model.borehole_area_terms(x - np.asarray(self.scene.geometry.center))
+        q = np.rint(terms / self.area_unit).astype(np.int64).sum()
+        if self.comm.size > 1:
+            q = self.comm.allreduce(int(q), op=MPI.SUM)
+        return float(q) * self.area_unit
+
     def volume_ratio(self, u) -> float:
         if not getattr(self.load, "uses_volume", False):
             return 1.0
-        area = self.model.borehole_area(self.model.X + u)
-        area = self.comm.allreduce(area, op=MPI.SUM) if self.comm.size > 1 else area
-        return area / self.area0
+        return self.hole_area(self.model.X + u) / self.area0
 
     # ------------------------------------------------------------------- run
     def run(self, out: Path) -> dict:
         scene, m, comm = self.scene, self.model, self.comm
         dt, nsteps = self.dt, self.nsteps
-        a0 = m.borehole_area(m.X)
-        self.area0 = comm.allreduce(a0, op=MPI.SUM) if comm.size > 1 else a0
+        g = scene.geometry
+        # 2^-52 of the drilled area per unit: exact int64 sums up to ~2000 times that area.
+        self.area_unit = math.pi * max(g.inner_radius, 1e-9) ** 2 * 2.0**-52
+        self.area0 = self.hole_area(m.X)
         u = np.zeros((m.nnodes, 2))
         v_half = np.zeros((m.nnodes, 2))
         adv = m.advanced
@@ -150,6 +163,7 @@ class Simulation:
         v_half = 0.5 * dt * acc
         w_ext = 0.0
         w_coh = 0.0  # energy dissipated by damage growth on owned edges
+        w_visc = 0.0  # energy dissipated by viscous damping
         separation = coh_state
         writer, hist = self._open_outputs(out)
         every = scene.output.every
@@ -171,6 +185,12 @@ class Simulation:
             damage_old = m.damage if m.ncoh else None
             f_int, f_ext, p, bulk_state, coh_state = self.forces(u, t, ratio)
             w_ext += 0.5 * float(np.sum((f_ext_old[adv] + f_ext[adv]) * du[adv]))
+            if self.beta > 0:
+                # Damping at the half-step velocity; its work on du is dissipated.
+                f_visc = np.zeros_like(f_int)
+                m.viscous_forces(v_half, self.beta, f_visc)
+                w_visc -= float(np.sum(f_visc[adv] * du[adv]))
+                f_int += f_visc
             if m.ncoh:
                 if m.damage is not damage_old:
                     w_coh += m.dissipation(*coh_state, *separation, damage_old)
@@ -181,9 +201,9 @@ class Simulation:
             last = n == nsteps - 1
             if t >= next_hist - 1e-12 * dt or hevery == 0 or last:
                 next_hist += hevery
-                self._history(hist, t, n + 1, u, v_now, bulk_state, coh_state, w_ext, w_coh, ratio, p)
+                self._history(hist, t, n + 1, u, v_now, bulk_state, coh_state, w_ext, w_coh + w_visc, ratio, p)
             elif (n + 1) % CHECK_EVERY == 0:
-                self._check(t, n + 1, u, v_now, bulk_state, coh_state, w_ext, w_coh)
+                self._check(t, n + 1, u, v_now, bulk_state, coh_state, w_ext, w_coh + w_visc)
             if t >= next_frame - 1e-12 * dt or last:
                 next_frame += every
                 self._frame(writer, t, u, v_now, bulk_state)
