@@ -1,1 +1,22 @@
 """Benchmarks (measurements, not tests): run them with ``./run python -m pfdem.bench.NAME``."""
+
+from __future__ import annotations
+
+import argparse
+
+
+def table(doc: str, option: str, default: str, parse, run_once, columns) -> None:
+    """The benchmarks' shared command line: one row per value of ``--OPTION`` and of ``--ranks``.
+
+    ``columns``: (header, key, format) triples over the dict that ``run_once(value, ranks)`` returns.
+    """
+    p = argparse.ArgumentParser(description=doc.splitlines()[0])
+    p.add_argument(f"--{option}", default=default)
+    p.add_argument("--ranks", default="1,2")
+    a = p.parse_args()
+    widths = [max(len(h), len(format(0, f)) if f[-1] in "dfge" else len(h)) for h, _, f in columns]
+    print(" ".join(f"{h:>{w}}" for (h, _, _), w in zip(columns, widths)))
+    for value in map(parse, getattr(a, option).split(",")):
+        for ranks in map(int, a.ranks.split(",")):
+            row = run_once(value, ranks)
+            print(" ".join(f"{format(row[k], f):>{w}}" for (_, k, f), w in zip(columns, widths)), flush=True)

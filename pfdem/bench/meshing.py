@@ -10,13 +10,14 @@ memory (largest rank, from /usr/bin/time when present).
 
 from __future__ import annotations
 
-import argparse
 import os
 import re
 import subprocess
 import sys
 import tempfile
 import time
+
+from pfdem.bench import table
 
 
 def run_once(h: float, ranks: int) -> dict:
@@ -39,16 +40,9 @@ def run_once(h: float, ranks: int) -> dict:
 
 
 def main() -> None:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--sizes", default="0.5e-3,0.25e-3,0.12e-3,0.06e-3")
-    p.add_argument("--ranks", default="1,2")
-    a = p.parse_args()
-    print(f"{'h (m)':>9} {'ranks':>5} {'cells':>8} {'mesh s':>7} {'part s':>7} {'wall s':>7} {'RSS MB':>7}")
-    for h in map(float, a.sizes.split(",")):
-        for n in map(int, a.ranks.split(",")):
-            r = run_once(h, n)
-            print(f"{r['h']:9.3g} {r['ranks']:5d} {r['cells']:8d} {r['mesh_s']:7.2f} {r['partition_s']:7.2f} "
-                  f"{r['wall_s']:7.2f} {r['peak_rss_mb']:7.0f}", flush=True)
+    table(__doc__, "sizes", "0.5e-3,0.25e-3,0.12e-3,0.06e-3", float, run_once,
+          [("h (m)", "h", "9.3g"), ("ranks", "ranks", "5d"), ("cells", "cells", "8d"), ("mesh s", "mesh_s", "7.2f"),
+           ("part s", "partition_s", "7.2f"), ("wall s", "wall_s", "7.2f"), ("RSS MB", "peak_rss_mb", "7.0f")])
 
 
 if __name__ == "__main__":

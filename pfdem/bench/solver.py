@@ -10,13 +10,14 @@ time, cell-steps per second (from summary.json), the command's wall time.
 
 from __future__ import annotations
 
-import argparse
 import json
 import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
+
+from pfdem.bench import table
 
 CASES = {
     "paper": [],
@@ -41,16 +42,9 @@ def run_once(case: str, ranks: int) -> dict:
 
 
 def main() -> None:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--cases", default="paper,200k")
-    p.add_argument("--ranks", default="1,2")
-    a = p.parse_args()
-    print(f"{'case':>6} {'ranks':>5} {'cells':>8} {'steps':>6} {'step s':>7} {'cell-steps/s':>13} {'wall s':>7}")
-    for case in a.cases.split(","):
-        for n in map(int, a.ranks.split(",")):
-            r = run_once(case, n)
-            print(f"{r['case']:>6} {r['ranks']:5d} {r['cells']:8d} {r['steps']:6d} {r['stepping']:7.2f} "
-                  f"{r['rate']:13.3g} {r['wall']:7.2f}", flush=True)
+    table(__doc__, "cases", "paper,200k", str, run_once,
+          [("case", "case", "6s"), ("ranks", "ranks", "5d"), ("cells", "cells", "8d"), ("steps", "steps", "6d"),
+           ("step s", "stepping", "7.2f"), ("cell-steps/s", "rate", "13.3g"), ("wall s", "wall", "7.2f")])
 
 
 if __name__ == "__main__":
