@@ -16,6 +16,9 @@ G_II (J/m^2):
   to the origin with the damaged stiffness, and in compression the full normal penalty
   acts whatever the damage (crack faces do not interpenetrate).
 
+The scalar laws are numba ufuncs: numpy calls them on arrays, and the compiled
+time-stepping kernel (:mod:`pfdem.solver.kernels`) calls the very same functions.
+
 For a pure mode the energy dissipated to complete failure is exactly G per unit area.
 Linear softening needs d_mf > d_m0, i.e. G_c larger than the elastic energy stored at
 initiation; :func:`consistent_stiffness` raises a penalty that is too soft so that this
@@ -24,7 +27,10 @@ holds for every mix (see docs/theory.md).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+from numba import vectorize
 
 
 def consistent_stiffness(stiffness, strength, g_min):
@@ -36,33 +42,49 @@ def consistent_stiffness(stiffness, strength, g_min):
     return np.maximum(stiffness, np.asarray(strength) ** 2 / g_min)
 
 
+F8 = "float64"
+
+
+@vectorize([f"{F8}({', '.join([F8] * 9)})"], cache=True)
+def damage_after(dn, ds, damage, kn, ks, tn0, ts0, gI, gII):
+    """Damage after separations (dn, ds), given the damage before (a ufunc: scalars or arrays)."""
+    dnp = max(dn, 0.0)
+    ratio = max(kn * dnp / tn0, ks * abs(ds) / ts0)
+    if ratio <= 1.0:
+        return damage
+    dm = math.sqrt(dnp * dnp + ds * ds)
+    en, es = kn * dnp * dnp, ks * ds * ds
+    ke = (en + es) / (dm * dm)
+    gc = 1.0 / ((en / (en + es)) / gI + (es / (en + es)) / gII)
+    dm0 = dm / ratio
+    dmf = 2.0 * gc / (ke * dm0)
+    trial = min(max(dmf * (dm - dm0) / (dm * (dmf - dm0)), 0.0), 1.0)
+    return max(damage, trial)
+
+
+@vectorize([f"{F8}({F8}, {F8}, {F8})"], cache=True)
+def normal_traction(dn, damage, kn):
+    """t_n = K_n d_n (1 - D [d_n > 0]), Pa."""
+    return kn * dn * (1.0 - damage) if dn > 0.0 else kn * dn
+
+
+@vectorize([f"{F8}({F8}, {F8}, {F8})"], cache=True)
+def shear_traction(ds, damage, ks):
+    """t_s = K_s d_s (1 - D), Pa."""
+    return ks * ds * (1.0 - damage)
+
+
 def update_damage(dn, ds, damage, kn, ks, tn0, ts0, gI, gII):
     """Damage after separations (dn, ds), given the damage before (arrays over integration points)."""
-    dnp = np.maximum(dn, 0.0)
-    ratio = np.maximum(kn * dnp / tn0, ks * np.abs(ds) / ts0)
-    active = ratio > 1.0
-    if not active.any():
-        return damage
-    dnp, dsa = dnp[active], ds[active]
-    kn_, ks_ = kn[active], ks[active]
-    dm = np.sqrt(dnp**2 + dsa**2)
-    en, es = kn_ * dnp**2, ks_ * dsa**2
-    ke = (en + es) / dm**2
-    gc = 1.0 / ((en / (en + es)) / gI[active] + (es / (en + es)) / gII[active])
-    dm0 = dm / ratio[active]
-    dmf = 2.0 * gc / (ke * dm0)
-    trial = np.clip(dmf * (dm - dm0) / (dm * (dmf - dm0)), 0.0, 1.0)
-    out = damage.copy()
-    out[active] = np.maximum(damage[active], trial)
-    return out
+    # The compiled loop may evaluate the softening branch's divisions speculatively for
+    # points below initiation; the flags that raises mean nothing.
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return damage_after(dn, ds, damage, kn, ks, tn0, ts0, gI, gII)
 
 
 def tractions(dn, ds, damage, kn, ks):
     """t_n = K_n d_n (1 - D [d_n > 0]),  t_s = K_s d_s (1 - D)  (Pa)."""
-    open_ = dn > 0
-    tn = kn * dn * np.where(open_, 1.0 - damage, 1.0)
-    ts = ks * ds * (1.0 - damage)
-    return tn, ts
+    return normal_traction(dn, damage, kn), shear_traction(ds, damage, ks)
 
 
 def stored_energy(dn, ds, damage, kn, ks):

@@ -9,15 +9,21 @@ with v the relative volume (V/V0) and e the internal energy per unit initial vol
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit, vectorize
+
+
+@vectorize(["float64(float64, float64, float64, float64, float64, float64, float64)"], cache=True)
+def _pressure(v, e, A, B, R1, R2, omega):
+    return A * (1 - omega / (R1 * v)) * math.exp(-R1 * v) + B * (1 - omega / (R2 * v)) * math.exp(-R2 * v) + omega * e / v
 
 
 def jwl_pressure(v, e, A, B, R1, R2, omega):
-    """p(v, e) of the JWL equation of state, Pa."""
-    v = np.asarray(v, float)
-    return A * (1 - omega / (R1 * v)) * np.exp(-R1 * v) + B * (1 - omega / (R2 * v)) * np.exp(-R2 * v) + omega * e / v
+    """p(v, e) of the JWL equation of state, Pa (scalars or arrays; a compiled ufunc)."""
+    return _pressure(v, e, A, B, R1, R2, omega)
 
 
 @dataclass
@@ -43,22 +49,26 @@ class Isentrope:
 def isentrope(A, B, R1, R2, omega, E0, v_max: float = 1e4, steps: int = 20000) -> Isentrope:
     """Integrate de/dv = -p(v, e) from (1, E0) to v_max with classical RK4 in s = ln v.
 
-    In s: de/ds = -v p(v, e). 20,000 steps over ln(1e4) give relative errors far below 1e-9.
+    In s: de/ds = -v p(v, e). 20,000 steps over ln(1e4) agree with an adaptive
+    integrator at rtol 1e-11 to better than 1e-7, table interpolation included
+    (tests/test_laws.py).
     """
     s = np.linspace(0.0, np.log(v_max), steps + 1)
-    h = s[1] - s[0]
-    e = np.empty_like(s)
-    e[0] = E0
-
-    def rate(si, ei):
-        v = np.exp(si)
-        return -v * jwl_pressure(v, ei, A, B, R1, R2, omega)
-
-    for i in range(steps):
-        k1 = rate(s[i], e[i])
-        k2 = rate(s[i] + h / 2, e[i] + h / 2 * k1)
-        k3 = rate(s[i] + h / 2, e[i] + h / 2 * k2)
-        k4 = rate(s[i] + h, e[i] + h * k3)
-        e[i + 1] = e[i] + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    e = _rk4_energy(s, float(E0), float(A), float(B), float(R1), float(R2), float(omega))
     p = jwl_pressure(np.exp(s), e, A, B, R1, R2, omega)
     return Isentrope(s, np.log(p))
+
+
+@njit(cache=True)
+def _rk4_energy(s, E0, A, B, R1, R2, omega):
+    e = np.empty_like(s)
+    e[0] = E0
+    h = s[1] - s[0]
+    for i in range(len(s) - 1):
+        v0, vm, v1 = math.exp(s[i]), math.exp(s[i] + h / 2), math.exp(s[i] + h)
+        k1 = -v0 * _pressure(v0, e[i], A, B, R1, R2, omega)
+        k2 = -vm * _pressure(vm, e[i] + h / 2 * k1, A, B, R1, R2, omega)
+        k3 = -vm * _pressure(vm, e[i] + h / 2 * k2, A, B, R1, R2, omega)
+        k4 = -v1 * _pressure(v1, e[i] + h * k3, A, B, R1, R2, omega)
+        e[i + 1] = e[i] + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    return e

@@ -22,8 +22,9 @@ from __future__ import annotations
 import numpy as np
 
 from pfdem.laws import cohesive as law
-from pfdem.laws.elasticity import cst_gradients, cst_internal_forces, cst_stiffness_row_sums, cst_strain, lame, plane_strain_stress
+from pfdem.laws.elasticity import cst_gradients, cst_stiffness_row_sums, cst_strain, lame, plane_strain_stress
 from pfdem.mesh.topology import BOREHOLE, GRAIN_BOUNDARY, INTRAGRANULAR
+from pfdem.solver import kernels
 
 
 def cell_materials(scene, part):
@@ -139,6 +140,9 @@ class Model:
         self.gI, self.gII = np.repeat(gI, 2), np.repeat(gII, 2)
         self.weight = np.repeat(self.coh_length / 2, 2)
         self.damage = np.zeros(2 * self.ncoh)
+        self.dn = np.zeros(2 * self.ncoh)  # separations at the last force evaluation
+        self.ds = np.zeros(2 * self.ncoh)
+        self.owned_point = np.repeat(self.coh_owned, 2)
 
     def separations(self, u):
         """Normal and shear opening at the integration points, d = u_B - u_A in the edge frame (2 per edge)."""
@@ -147,22 +151,21 @@ class Model:
         ds = np.einsum("epi,ei->ep", d, self.coh_t).ravel()
         return dn, ds
 
-    def cohesive_forces(self, u, f):
-        """Add the cohesive forces to f and update damage: f_A += w (t_n n + t_s t), f_B -= the same."""
-        dn, ds = self.separations(u)
-        self.damage = law.update_damage(dn, ds, self.damage, self.kn, self.ks, self.tn0, self.ts0, self.gI, self.gII)
-        tn, ts = law.tractions(dn, ds, self.damage, self.kn, self.ks)
-        tn, ts = (tn * self.weight).reshape(-1, 2), (ts * self.weight).reshape(-1, 2)
-        force = tn[..., None] * self.coh_n[:, None, :] + ts[..., None] * self.coh_t[:, None, :]
-        self._scatter(f, self.nodeA.ravel(), force.reshape(-1, 2))
-        self._scatter(f, self.nodeB.ravel(), -force.reshape(-1, 2))
-        return dn, ds
+    def internal_forces(self, u, f) -> float:
+        """Add the bulk and cohesive forces at displacements u to f (compiled kernels); update the
+        damage and return the energy dissipated by this step's damage growth on owned edges."""
+        kernels.bulk_forces(u, self.cell_nodes, self.bulk_cells, self.grad, self.area, self.lam, self.mu, f)
+        if not self.ncoh:
+            return 0.0
+        return kernels.cohesive_forces(u, self.nodeA, self.nodeB, self.coh_n, self.coh_t, self.weight, self.kn, self.ks,
+                                       self.tn0, self.ts0, self.gI, self.gII, self.damage, self.dn, self.ds,
+                                       self.owned_point, f)
 
     def viscous_forces(self, v, beta: float, f) -> None:
         """Add stiffness-proportional damping, f -= beta K v: the bulk stiffness and the cohesive
         springs at their current damage, applied to the velocities (beta = 2 xi / omega_max)."""
         fd = np.zeros_like(f)
-        self.bulk(v, fd)
+        kernels.bulk_forces(v, self.cell_nodes, self.bulk_cells, self.grad, self.area, self.lam, self.mu, fd)
         if self.ncoh:
             dvn, dvs = self.separations(v)
             tn, ts = law.tractions(dvn, dvs, self.damage, self.kn, self.ks)
@@ -172,20 +175,10 @@ class Model:
             self._scatter(fd, self.nodeB.ravel(), -force.reshape(-1, 2))
         f += beta * fd
 
-    def cohesive_energy(self, dn, ds) -> float:
+    def cohesive_energy(self) -> float:
         """Elastic energy held by the owned edges' springs, sum w (t_n d_n + t_s d_s)/2, J/m."""
-        e = law.stored_energy(dn, ds, self.damage, self.kn, self.ks) * self.weight
+        e = law.stored_energy(self.dn, self.ds, self.damage, self.kn, self.ks) * self.weight
         return float(e.reshape(-1, 2)[self.coh_owned].sum())
-
-    def dissipation(self, dn, ds, dn_old, ds_old, damage_old) -> float:
-        """Energy dissipated on owned edges by the last damage increment, J/m:
-        sum w psi_0 (D - D_old), psi_0 at the mean of the old and new separations (midpoint rule)."""
-        grew = np.flatnonzero((self.damage > damage_old) & np.repeat(self.coh_owned, 2))
-        if len(grew) == 0:
-            return 0.0
-        psi0 = 0.5 * (law.undamaged_energy(dn[grew], ds[grew], self.kn[grew], self.ks[grew])
-                      + law.undamaged_energy(dn_old[grew], ds_old[grew], self.kn[grew], self.ks[grew]))
-        return float(np.sum(self.weight[grew] * psi0 * (self.damage[grew] - damage_old[grew])))
 
     def edge_damage(self) -> np.ndarray:
         """Damage of each cohesive edge: the mean of its two integration points."""
@@ -215,36 +208,25 @@ class Model:
         second = np.where(ccw, kb, ka)
         self.hole_nodes = np.stack([self.cell_nodes[cells, first], self.cell_nodes[cells, second]], axis=1)
         self.hole_counted = part.owned[cells]
-        self.hole_area0 = None
 
-    def borehole_area_terms(self, x) -> np.ndarray:
-        """This rank's terms of the hole's area from the current wall, -1/2 (x_a y_b - x_b y_a) per edge.
+    def borehole_area_units(self, u, centre, unit: float) -> int:
+        """This rank's share of the hole's area from the current wall, in integer units of ``unit``.
 
-        The wall edges run clockwise around the hole when taken in their cells' ccw order.
+        The wall edges run clockwise around the hole when taken in their cells' ccw order, so
+        the area is -1/2 sum (x_a y_b - x_b y_a) with coordinates about the centre.
         """
-        a, b = x[self.hole_nodes[self.hole_counted, 0]], x[self.hole_nodes[self.hole_counted, 1]]
-        return -0.5 * (a[:, 0] * b[:, 1] - b[:, 0] * a[:, 1])
+        return int(kernels.hole_area_units(u, self.X, self.hole_nodes, self.hole_counted, centre[0], centre[1], unit))
 
-    def pressure_forces(self, x, p: float, f):
+    def pressure_forces(self, u, p: float, f) -> None:
         """Pressure p on the current wall: each edge node gets -p (L/2) n_out = -(p/2) (dy, -dx)."""
-        if len(self.hole_nodes) == 0 or p == 0.0:
-            return
-        a, b = x[self.hole_nodes[:, 0]], x[self.hole_nodes[:, 1]]
-        d = b - a
-        force = -0.5 * p * np.stack([d[:, 1], -d[:, 0]], axis=1)
-        self._scatter(f, self.hole_nodes[:, 0], force)
-        self._scatter(f, self.hole_nodes[:, 1], force)
+        if len(self.hole_nodes) and p != 0.0:
+            kernels.wall_pressure(u, self.X, self.hole_nodes, p, f)
 
     # ----------------------------------------------------------------------- bulk
-    def bulk(self, u, f):
-        """Subtract the CST internal forces of the bulk cells from f; return (strain, stress) of those cells."""
-        cells = self.bulk_cells
-        ue = u[self.cell_nodes[cells]]
-        strain = cst_strain(self.grad[cells], ue)
-        stress = plane_strain_stress(strain, self.lam[cells], self.mu[cells])
-        fe = cst_internal_forces(self.grad[cells], self.area[cells], stress)
-        self._scatter(f, self.cell_nodes[cells].ravel(), -fe.reshape(-1, 2))
-        return strain, stress
+    def bulk_state(self, u, cells):
+        """Strain and stress of the given cells (numpy: for energies, gauges and frames when due)."""
+        strain = cst_strain(self.grad[cells], u[self.cell_nodes[cells]])
+        return strain, plane_strain_stress(strain, self.lam[cells], self.mu[cells])
 
     def _scatter(self, f, nodes, values):
         f[:, 0] += np.bincount(nodes, values[:, 0], minlength=self.nnodes)

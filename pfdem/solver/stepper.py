@@ -35,10 +35,11 @@ from mpi4py import MPI
 
 from pfdem import __version__
 from pfdem.errors import InstabilityError, PfdemError
-from pfdem.laws.elasticity import cst_strain, plane_strain_stress, strain_energy, von_mises
+from pfdem.laws.elasticity import strain_energy, von_mises
 from pfdem.laws.loads import make_load
 from pfdem.mesh.topology import GRAIN_BOUNDARY, INTRAGRANULAR
 from pfdem.output.fields import FieldWriter
+from pfdem.solver import kernels
 from pfdem.solver.exchange import GhostExchange
 from pfdem.solver.model import Model
 
@@ -67,6 +68,7 @@ class Simulation:
         self.dt = scene.solver.cfl * self.dt_stable
         self.nsteps = max(1, int(math.ceil(scene.t_end / self.dt - 1e-9)))
         self.dt = scene.t_end / self.nsteps
+        kernels.warm_up()
         self._setup_gauges()
         raised = comm.allreduce(int(self.model.coh_raised[self.model.coh_owned].sum()) if self.model.ncoh else 0)
         self.raised_edges = raised
@@ -103,8 +105,7 @@ class Simulation:
         for gauge, k, lam in self.gauges:
             nodes = m.cell_nodes[k]
             uu, vv = lam @ u[nodes], lam @ v[nodes]
-            strain = cst_strain(m.grad[k : k + 1], u[nodes][None])
-            s = plane_strain_stress(strain, m.lam[k], m.mu[k])[0]
+            s = m.bulk_state(u, np.array([k]))[1][0]
             th = math.atan2(gauge.position[1] - cy, gauge.position[0] - cx)
             c, sn = math.cos(th), math.sin(th)
             srr = s[0] * c * c + s[1] * sn * sn + 2 * s[2] * sn * c
@@ -118,31 +119,28 @@ class Simulation:
 
     # ---------------------------------------------------------------- forces
     def forces(self, u, t, volume_ratio):
-        """Internal (bulk + cohesive) and external (borehole pressure) nodal forces at time t."""
+        """Internal (bulk + cohesive) and external (borehole pressure) nodal forces at time t,
+        the pressure, and the energy dissipated by the damage growth they caused."""
         m = self.model
         f_int = np.zeros((m.nnodes, 2))
-        strain, stress = m.bulk(u, f_int)
-        dn = ds = None
-        if m.ncoh:
-            dn, ds = m.cohesive_forces(u, f_int)
+        dissipated = m.internal_forces(u, f_int)
         p = self.load(t, volume_ratio)
         f_ext = np.zeros((m.nnodes, 2))
-        m.pressure_forces(m.X + u, p, f_ext)
-        return f_int, f_ext, p, (strain, stress), (dn, ds)
+        m.pressure_forces(u, p, f_ext)
+        return f_int, f_ext, p, dissipated
 
-    def hole_area(self, x) -> float:
+    def hole_area(self, u) -> float:
         """The borehole's area, summed exactly: each edge's term in units of area_unit as an
         int64, so the total is the same to the last bit however the edges are partitioned."""
-        terms = self.model.borehole_area_terms(x - np.asarray(self.scene.geometry.center))
-        q = np.rint(terms / self.area_unit).astype(np.int64).sum()
+        q = self.model.borehole_area_units(u, self.scene.geometry.center, self.area_unit)
         if self.comm.size > 1:
-            q = self.comm.allreduce(int(q), op=MPI.SUM)
+            q = self.comm.allreduce(q, op=MPI.SUM)
         return float(q) * self.area_unit
 
     def volume_ratio(self, u) -> float:
         if not getattr(self.load, "uses_volume", False):
             return 1.0
-        return self.hole_area(self.model.X + u) / self.area0
+        return self.hole_area(u) / self.area0
 
     # ------------------------------------------------------------------- run
     def run(self, out: Path) -> dict:
@@ -151,62 +149,55 @@ class Simulation:
         g = scene.geometry
         # 2^-52 of the drilled area per unit: exact int64 sums up to ~2000 times that area.
         self.area_unit = math.pi * max(g.inner_radius, 1e-9) ** 2 * 2.0**-52
-        self.area0 = self.hole_area(m.X)
+        self.area0 = self.hole_area(np.zeros_like(m.X))
         u = np.zeros((m.nnodes, 2))
         v_half = np.zeros((m.nnodes, 2))
         adv = m.advanced
         inv_mass = np.zeros(m.nnodes)
         inv_mass[adv] = 1.0 / m.mass[adv]
         ratio = 1.0
-        f_int, f_ext, p, bulk_state, coh_state = self.forces(u, 0.0, ratio)
+        f_int, f_ext, p, _ = self.forces(u, 0.0, ratio)
         acc = (f_int + f_ext) * inv_mass[:, None]
         v_half = 0.5 * dt * acc
         w_ext = 0.0
         w_coh = 0.0  # energy dissipated by damage growth on owned edges
         w_visc = 0.0  # energy dissipated by viscous damping
-        separation = coh_state
         writer, hist = self._open_outputs(out)
         every = scene.output.every
         hevery = scene.output.history_every
         next_frame = every if every > 0 else math.inf
         next_hist = hevery
-        self._frame(writer, 0.0, u, np.zeros_like(u), bulk_state)
-        self._history(hist, 0.0, 0, u, np.zeros_like(u), bulk_state, coh_state, w_ext, 0.0, ratio, p)
+        self._frame(writer, 0.0, u, np.zeros_like(u))
+        self._history(hist, 0.0, 0, u, np.zeros_like(u), w_ext, 0.0, ratio, p)
         t_start = time.perf_counter()
         last_report = t_start
         self.max_abs_balance = 0.0
+        du = np.zeros_like(u)
+        v_now = np.zeros_like(u)
         for n in range(nsteps):
             t = (n + 1) * dt
-            du = dt * v_half
-            u += du
+            kernels.drift(adv, u, v_half, du, dt)
             self.exchange.refresh(u)
             ratio = self.volume_ratio(u)
             f_ext_old = f_ext
-            damage_old = m.damage if m.ncoh else None
-            f_int, f_ext, p, bulk_state, coh_state = self.forces(u, t, ratio)
-            w_ext += 0.5 * float(np.sum((f_ext_old[adv] + f_ext[adv]) * du[adv]))
+            f_int, f_ext, p, dissipated = self.forces(u, t, ratio)
+            w_coh += dissipated
             if self.beta > 0:
                 # Damping at the half-step velocity; its work on du is dissipated.
                 f_visc = np.zeros_like(f_int)
                 m.viscous_forces(v_half, self.beta, f_visc)
                 w_visc -= float(np.sum(f_visc[adv] * du[adv]))
                 f_int += f_visc
-            if m.ncoh:
-                if m.damage is not damage_old:
-                    w_coh += m.dissipation(*coh_state, *separation, damage_old)
-                separation = coh_state
-            acc = (f_int + f_ext) * inv_mass[:, None]
-            v_now = v_half + 0.5 * dt * acc
-            v_half = v_half + dt * acc
+            w_ext += kernels.kick(adv, f_int, f_ext, f_ext_old, du, inv_mass, v_half, v_now, dt)
             last = n == nsteps - 1
             if t >= next_hist - 1e-12 * dt or hevery == 0 or last:
                 next_hist += hevery
-                self._history(hist, t, n + 1, u, v_now, bulk_state, coh_state, w_ext, w_coh + w_visc, ratio, p)
+                self._history(hist, t, n + 1, u, v_now, w_ext, w_coh + w_visc, ratio, p)
             elif (n + 1) % CHECK_EVERY == 0:
-                self._check(t, n + 1, u, v_now, bulk_state, coh_state, w_ext, w_coh + w_visc)
+                self._check(t, n + 1, u, v_now, w_ext, w_coh + w_visc)
             if t >= next_frame - 1e-12 * dt or last:
                 next_frame += every
-                self._frame(writer, t, u, v_now, bulk_state)
+                self._frame(writer, t, u, v_now)
             now = time.perf_counter()
             if now - last_report > 2.0:
                 rate = (n + 1) / (now - t_start)
@@ -217,35 +208,29 @@ class Simulation:
         writer.close()
         for f in hist.values():
             f.close()
-        self.final = (u, v_now, bulk_state, coh_state, w_ext, w_coh)
         return {"stepping_time_s": stepping, "steps": nsteps}
 
     # ---------------------------------------------------------- diagnostics
-    def energies(self, u, v, bulk_state, coh_state, w_ext, w_coh):
+    def energies(self, u, v, w_ext, w_coh):
         """Global (K, U, C, D, W) from this rank's owned parts (one reduction)."""
         m = self.model
         adv = m.advanced
         kinetic = 0.5 * float(np.sum(m.mass[adv, None] * v[adv] ** 2))
-        strain, stress = bulk_state
-        if m.intrinsic:
-            owned = slice(None)
-        else:
-            owned = m.part.owned[m.bulk_cells]
-        cells = m.bulk_cells[owned]
-        strain_e = strain_energy(m.area[cells], strain[owned], stress[owned])
-        coh_e = m.cohesive_energy(*coh_state) if m.ncoh else 0.0
+        cells = m.owned_cells
+        strain, stress = m.bulk_state(u, cells)
+        strain_e = strain_energy(m.area[cells], strain, stress)
+        coh_e = m.cohesive_energy() if m.ncoh else 0.0
         local = np.array([kinetic, strain_e, coh_e, w_coh, w_ext])
         total = self.comm.allreduce(local, op=MPI.SUM) if self.comm.size > 1 else local
         kinetic, strain_e, coh_e, dissipated, w_ext = total
         return kinetic, strain_e, coh_e, dissipated, w_ext
 
-    def _check(self, t, step, u, v, bulk_state, coh_state, w_ext, w_coh):
+    def _check(self, t, step, u, v, w_ext, w_coh):
         m = self.model
-        bad = ~np.isfinite(u[m.advanced]).all(1) | ~np.isfinite(v[m.advanced]).all(1)
-        energies = self.energies(u, v, bulk_state, coh_state, w_ext, w_coh) if np.isfinite(u).all() else None
-        local_bad = bool(bad.any()) or energies is None
+        local_bad = not (np.isfinite(u[m.advanced]).all() and np.isfinite(v[m.advanced]).all())
         any_bad = self.comm.allreduce(local_bad, op=MPI.LOR) if self.comm.size > 1 else local_bad
-        if not any_bad and energies is not None:
+        energies = None if any_bad else self.energies(u, v, w_ext, w_coh)
+        if energies is not None:
             kinetic, strain_e, coh_e, dissipated, w_ext = energies
             self.max_work = max(getattr(self, "max_work", 0.0), abs(w_ext))
             held = kinetic + strain_e + coh_e
@@ -299,8 +284,8 @@ class Simulation:
             hist["load"].write("t,volume_ratio,pressure\n")
         return writer, hist
 
-    def _history(self, hist, t, step, u, v, bulk_state, coh_state, w_ext, w_coh, ratio, p):
-        energies = self._check(t, step, u, v, bulk_state, coh_state, w_ext, w_coh)
+    def _history(self, hist, t, step, u, v, w_ext, w_coh, ratio, p):
+        energies = self._check(t, step, u, v, w_ext, w_coh)
         kinetic, strain_e, coh_e, dissipated, w_ext_total = energies
         balance = (w_ext_total - kinetic - strain_e - coh_e - dissipated) / max(abs(w_ext_total), TINY)
         if abs(w_ext_total) > 1e-12:
@@ -321,7 +306,7 @@ class Simulation:
         for r in rows:
             self.ppv[r[0]] = max(self.ppv[r[0]], math.hypot(r[5], r[6]))  # (vx, vy)
 
-    def _frame(self, writer, t, u, v, bulk_state):
+    def _frame(self, writer, t, u, v):
         m, fields = self.model, set(self.scene.output.fields)
         cells = self.out_cells
         nodes = m.cell_nodes[cells].ravel()
@@ -331,8 +316,7 @@ class Simulation:
         if "velocity" in fields:
             node_f["velocity"] = v[nodes]
         if fields & {"stress", "von_mises"}:
-            strain = cst_strain(m.grad[cells], u[m.cell_nodes[cells]])
-            stress = plane_strain_stress(strain, m.lam[cells], m.mu[cells])
+            _, stress = m.bulk_state(u, cells)
             if "stress" in fields:
                 cell_f["stress"] = stress
             if "von_mises" in fields:
