@@ -88,10 +88,15 @@ def test_energy_balance_with_fracture(runs):
     assert e["dissipated"][-1] > 0
 
 
-def test_a_time_step_four_times_too_large_stops_with_exit_3(tmp_path):
-    r = run_pfdem("run", "paper-baseline", "-o", str(tmp_path / "x"), "-q", "--set", "solver.cfl=4", "--set", "t_end=1e-6")
+def test_a_time_step_four_times_too_large_stops_with_exit_3_and_keeps_what_was_written(tmp_path):
+    out = tmp_path / "x"
+    r = run_pfdem("run", "paper-baseline", "-o", str(out), "-q", "--set", "solver.cfl=4", "--set", "t_end=1e-6")
     assert r.returncode == 3, r.stderr
     assert "unstable at step" in r.stderr and "solver.cfl = 4" in r.stderr and "Traceback" not in r.stderr
+    with meshio.xdmf.TimeSeriesReader(out / "fields.xdmf") as reader:
+        reader.read_points_cells()
+        assert reader.num_steps >= 1 and reader.read_data(0)[0] == 0.0
+    assert len((out / "energy.csv").read_text().splitlines()) >= 2
 
 
 def test_bad_scene_for_run_exits_2_and_writes_nothing(tmp_path):

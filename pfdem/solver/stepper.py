@@ -163,51 +163,53 @@ class Simulation:
         w_coh = 0.0  # energy dissipated by damage growth on owned edges
         w_visc = 0.0  # energy dissipated by viscous damping
         writer, hist = self._open_outputs(out)
-        every = scene.output.every
-        hevery = scene.output.history_every
-        next_frame = every if every > 0 else math.inf
-        next_hist = hevery
-        self._frame(writer, 0.0, u, np.zeros_like(u))
-        self._history(hist, 0.0, 0, u, np.zeros_like(u), w_ext, 0.0, ratio, p)
-        t_start = time.perf_counter()
-        last_report = t_start
-        self.max_abs_balance = 0.0
-        du = np.zeros_like(u)
-        v_now = np.zeros_like(u)
-        for n in range(nsteps):
-            t = (n + 1) * dt
-            kernels.drift(adv, u, v_half, du, dt)
-            self.exchange.refresh(u)
-            ratio = self.volume_ratio(u)
-            f_ext_old = f_ext
-            f_int, f_ext, p, dissipated = self.forces(u, t, ratio)
-            w_coh += dissipated
-            if self.beta > 0:
-                # Damping at the half-step velocity; its work on du is dissipated.
-                f_visc = np.zeros_like(f_int)
-                m.viscous_forces(v_half, self.beta, f_visc)
-                w_visc -= float(np.sum(f_visc[adv] * du[adv]))
-                f_int += f_visc
-            w_ext += kernels.kick(adv, f_int, f_ext, f_ext_old, du, inv_mass, v_half, v_now, dt)
-            last = n == nsteps - 1
-            if t >= next_hist - 1e-12 * dt or hevery == 0 or last:
-                next_hist += hevery
-                self._history(hist, t, n + 1, u, v_now, w_ext, w_coh + w_visc, ratio, p)
-            elif (n + 1) % CHECK_EVERY == 0:
-                self._check(t, n + 1, u, v_now, w_ext, w_coh + w_visc)
-            if t >= next_frame - 1e-12 * dt or last:
-                next_frame += every
-                self._frame(writer, t, u, v_now)
-            now = time.perf_counter()
-            if now - last_report > 2.0:
-                rate = (n + 1) / (now - t_start)
-                self.say(f"  t = {t * 1e6:8.3f} us ({100 * (n + 1) / nsteps:5.1f} %), {rate:8.0f} steps/s, "
-                         f"ETA {(nsteps - n - 1) / rate:6.1f} s")
-                last_report = now
+        try:
+            every = scene.output.every
+            hevery = scene.output.history_every
+            next_frame = every if every > 0 else math.inf
+            next_hist = hevery
+            self._frame(writer, 0.0, u, np.zeros_like(u))
+            self._history(hist, 0.0, 0, u, np.zeros_like(u), w_ext, 0.0, ratio, p)
+            t_start = time.perf_counter()
+            last_report = t_start
+            self.max_abs_balance = 0.0
+            du = np.zeros_like(u)
+            v_now = np.zeros_like(u)
+            for n in range(nsteps):
+                t = (n + 1) * dt
+                kernels.drift(adv, u, v_half, du, dt)
+                self.exchange.refresh(u)
+                ratio = self.volume_ratio(u)
+                f_ext_old = f_ext
+                f_int, f_ext, p, dissipated = self.forces(u, t, ratio)
+                w_coh += dissipated
+                if self.beta > 0:
+                    # Damping at the half-step velocity; its work on du is dissipated.
+                    f_visc = np.zeros_like(f_int)
+                    m.viscous_forces(v_half, self.beta, f_visc)
+                    w_visc -= float(np.sum(f_visc[adv] * du[adv]))
+                    f_int += f_visc
+                w_ext += kernels.kick(adv, f_int, f_ext, f_ext_old, du, inv_mass, v_half, v_now, dt)
+                last = n == nsteps - 1
+                if t >= next_hist - 1e-12 * dt or hevery == 0 or last:
+                    next_hist += hevery
+                    self._history(hist, t, n + 1, u, v_now, w_ext, w_coh + w_visc, ratio, p)
+                elif (n + 1) % CHECK_EVERY == 0:
+                    self._check(t, n + 1, u, v_now, w_ext, w_coh + w_visc)
+                if t >= next_frame - 1e-12 * dt or last:
+                    next_frame += every
+                    self._frame(writer, t, u, v_now)
+                now = time.perf_counter()
+                if now - last_report > 2.0:
+                    rate = (n + 1) / (now - t_start)
+                    self.say(f"  t = {t * 1e6:8.3f} us ({100 * (n + 1) / nsteps:5.1f} %), {rate:8.0f} steps/s, "
+                             f"ETA {(nsteps - n - 1) / rate:6.1f} s")
+                    last_report = now
+        finally:  # every frame and row written so far stays readable, also after an instability
+            writer.close()
+            for f in hist.values():
+                f.close()
         stepping = time.perf_counter() - t_start
-        writer.close()
-        for f in hist.values():
-            f.close()
         return {"stepping_time_s": stepping, "steps": nsteps}
 
     # ---------------------------------------------------------- diagnostics
