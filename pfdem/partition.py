@@ -26,7 +26,7 @@ import numpy as np
 
 from pfdem.errors import SceneError
 from pfdem.mesh import Mesh
-from pfdem.mesh.topology import BOREHOLE, GRAIN_BOUNDARY, INTRAGRANULAR, OUTER, dual_graph
+from pfdem.mesh.topology import GRAIN_BOUNDARY, INTRAGRANULAR, dual_graph
 
 PARTITIONERS = ("metis", "ptscotch", "simple")
 

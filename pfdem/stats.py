@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import numpy as np
 
 from pfdem.mesh import BOREHOLE, GRAIN_BOUNDARY, INTRAGRANULAR, OUTER, Mesh
 from pfdem.mesh.topology import angles

@@ -24,16 +24,13 @@ borehole area); energies and gauges reduce only when a history row is due.
 
 from __future__ import annotations
 
-import json
 import math
-import sys
 import time
 from pathlib import Path
 
 import numpy as np
 from mpi4py import MPI
 
-from pfdem import __version__
 from pfdem.errors import InstabilityError, PfdemError
 from pfdem.laws.elasticity import strain_energy, von_mises
 from pfdem.laws.loads import make_load
@@ -144,7 +141,7 @@ class Simulation:
 
     # ------------------------------------------------------------------- run
     def run(self, out: Path) -> dict:
-        scene, m, comm = self.scene, self.model, self.comm
+        scene, m = self.scene, self.model
         dt, nsteps = self.dt, self.nsteps
         g = scene.geometry
         # 2^-52 of the drilled area per unit: exact int64 sums up to ~2000 times that area.
