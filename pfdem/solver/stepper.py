@@ -49,6 +49,13 @@ WARMUP_STEPS = 20
 CHECK_EVERY = 200
 
 
+def next_time(t: float, every: float, dt: float) -> float:
+    """The first multiple of ``every`` after t (beyond round-off); inf for every = 0."""
+    if every <= 0:
+        return math.inf
+    return (math.floor((t + 1e-9 * dt) / every) + 1) * every
+
+
 class Simulation:
     def __init__(self, scene, part, comm, say=lambda *a: None):
         self.scene, self.part, self.comm, self.say = scene, part, comm, say
@@ -148,7 +155,6 @@ class Simulation:
         self.area_unit = math.pi * max(g.inner_radius, 1e-9) ** 2 * 2.0**-52
         self.area0 = self.hole_area(np.zeros_like(m.X))
         u = np.zeros((m.nnodes, 2))
-        v_half = np.zeros((m.nnodes, 2))
         adv = m.advanced
         inv_mass = np.zeros(m.nnodes)
         inv_mass[adv] = 1.0 / m.mass[adv]
@@ -189,12 +195,12 @@ class Simulation:
                 w_ext += kernels.kick(adv, f_int, f_ext, f_ext_old, du, inv_mass, v_half, v_now, dt)
                 last = n == nsteps - 1
                 if t >= next_hist - 1e-12 * dt or hevery == 0 or last:
-                    next_hist += hevery
+                    next_hist = next_time(t, hevery, dt)
                     self._history(hist, t, n + 1, u, v_now, w_ext, w_coh + w_visc, ratio, p)
                 elif (n + 1) % CHECK_EVERY == 0:
                     self._check(t, n + 1, u, v_now, w_ext, w_coh + w_visc)
                 if t >= next_frame - 1e-12 * dt or last:
-                    next_frame += every
+                    next_frame = next_time(t, every, dt)
                     self._frame(writer, t, u, v_now)
                 now = time.perf_counter()
                 if now - last_report > 2.0:
