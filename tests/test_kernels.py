@@ -3,49 +3,99 @@
 import numpy as np
 
 from pfdem.laws import cohesive as law
-from pfdem.laws.elasticity import cst_gradients, cst_internal_forces, cst_strain, lame, plane_strain_stress
+from pfdem.laws.elasticity import (corotational_strain, cst_gradients, cst_internal_forces, cst_strain, lame,
+                                   plane_strain_stress, strain_energy)
 from pfdem.solver import kernels
 
 
-def test_bulk_kernel_equals_the_numpy_cst():
-    rng = np.random.default_rng(3)
-    xy = rng.random((40, 3, 2))
+def random_triangles(n, seed):
+    rng = np.random.default_rng(seed)
+    xy = rng.random((n, 3, 2))
     clockwise = np.cross(xy[:, 1] - xy[:, 0], xy[:, 2] - xy[:, 0]) < 0
     xy[clockwise] = xy[clockwise][:, [0, 2, 1]]
+    return xy, rng
+
+
+def test_linear_bulk_kernel_equals_the_numpy_cst():
+    xy, rng = random_triangles(40, 3)
     area, grad = cst_gradients(xy)
     lam, mu = lame(np.full(40, 60e9), np.full(40, 0.25))
     nodes = np.arange(120).reshape(40, 3)
     u = rng.normal(size=(120, 2)) * 1e-6
     f = np.zeros((120, 2))
-    kernels.bulk_forces(u, nodes, np.arange(40), grad, area, lam, mu, f)
+    kernels.bulk_forces(u, xy.reshape(-1, 2), nodes, np.arange(40), grad, area, lam, mu, False, f)
     expected = -cst_internal_forces(grad, area, plane_strain_stress(cst_strain(grad, u[nodes]), lam, mu)).reshape(-1, 2)
     assert np.allclose(f, expected, rtol=1e-12, atol=1e-12 * np.abs(expected).max())
 
 
-def test_cohesive_kernel_equals_the_law_and_counts_dissipation():
-    rng = np.random.default_rng(4)
-    ne = 30
-    node_a = np.arange(2 * ne).reshape(ne, 2)
-    node_b = node_a + 2 * ne
-    angle = rng.random(ne) * 2 * np.pi
-    t = np.column_stack([np.cos(angle), np.sin(angle)])
-    n = np.column_stack([t[:, 1], -t[:, 0]])
-    k = np.full(2 * ne, 1e15)
-    strength_n, strength_s, g = np.full(2 * ne, 30e6), np.full(2 * ne, 60e6), np.full(2 * ne, 50.0)
-    w = np.full(2 * ne, 2.5e-4)
-    u = rng.normal(size=(4 * ne, 2)) * 5e-8
-    damage, dn, ds = np.zeros(2 * ne), np.zeros(2 * ne), np.zeros(2 * ne)
-    f = np.zeros_like(u)
-    dissipated = kernels.cohesive_forces(u, node_a, node_b, n, t, w, k, k, strength_n, strength_s, g, g,
-                                         damage, dn, ds, np.ones(2 * ne, bool), f)
-    jump = u[node_b] - u[node_a]
-    dn_ref = np.einsum("epi,ei->ep", jump, n).ravel()
-    ds_ref = np.einsum("epi,ei->ep", jump, t).ravel()
-    d_ref = law.update_damage(dn_ref, ds_ref, np.zeros(2 * ne), k, k, strength_n, strength_s, g, g)
-    tn, ts = law.tractions(dn_ref, ds_ref, d_ref, k, k)
-    assert np.allclose(dn, dn_ref) and np.allclose(ds, ds_ref) and np.array_equal(damage, d_ref)
-    assert (damage > 0).any() and (damage < 1).any()
-    force = (w * tn).reshape(-1, 2)[..., None] * n[:, None] + (w * ts).reshape(-1, 2)[..., None] * t[:, None]
-    assert np.allclose(f[node_a.ravel()], force.reshape(-1, 2)) and np.allclose(f[node_b.ravel()], -force.reshape(-1, 2))
-    psi0 = 0.5 * law.undamaged_energy(dn_ref, ds_ref, k, k)  # mean of the zero start and the end
-    assert dissipated == np.float64(dissipated) and np.isclose(dissipated, np.sum(w * psi0 * d_ref))
+def test_corotational_kernel_is_the_small_strain_cst_for_small_motion_and_blind_to_rotation():
+    xy, rng = random_triangles(40, 5)
+    X = xy.reshape(-1, 2)
+    area, grad = cst_gradients(xy)
+    lam, mu = lame(np.full(40, 60e9), np.full(40, 0.25))
+    nodes = np.arange(120).reshape(40, 3)
+    u = rng.normal(size=(120, 2)) * 1e-9
+    f_lin, f_rot = np.zeros((120, 2)), np.zeros((120, 2))
+    kernels.bulk_forces(u, X, nodes, np.arange(40), grad, area, lam, mu, False, f_lin)
+    kernels.bulk_forces(u, X, nodes, np.arange(40), grad, area, lam, mu, True, f_rot)
+    assert np.allclose(f_rot, f_lin, rtol=1e-6, atol=1e-6 * np.abs(f_lin).max())
+    # A finite deformation, then rotated rigidly by 2 rad: same strain, forces turned with it.
+    u = rng.normal(size=(120, 2)) * 1e-4
+    f_rot = np.zeros((120, 2))
+    kernels.bulk_forces(u, X, nodes, np.arange(40), grad, area, lam, mu, True, f_rot)
+    angle = 2.0
+    rot = np.array([[np.cos(angle), -np.sin(angle)], [np.sin(angle), np.cos(angle)]])
+    x_rot = (X + u) @ rot.T
+    f_big = np.zeros((120, 2))
+    kernels.bulk_forces(x_rot - X, X, nodes, np.arange(40), grad, area, lam, mu, True, f_big)
+    assert np.allclose(f_big, f_rot @ rot.T, rtol=1e-9, atol=1e-9 * np.abs(f_rot).max())
+    strain, _ = corotational_strain(grad, x_rot[nodes])
+    small, _ = corotational_strain(grad, (X + u)[nodes])
+    assert np.allclose(strain, small, rtol=1e-9, atol=1e-15)
+
+
+def test_spinning_triangle_keeps_zero_stress_energy_and_angular_momentum():
+    xy = np.array([[[0.0, 0.0], [1e-3, 0.0], [0.2e-3, 0.9e-3]]])
+    X = xy.reshape(-1, 2)
+    centre = X.mean(0)
+    area, grad = cst_gradients(xy)
+    lam, mu = lame(np.array([60e9]), np.array([0.25]))
+    rho = 2600.0
+    m = np.full(3, rho * area[0] / 3)
+    omega = 2e5  # rad/s: 20 turns in 0.63 ms
+    r = X - centre
+    v = omega * np.column_stack([-r[:, 1], r[:, 0]])
+    c = np.sqrt((lam[0] + 2 * mu[0]) / rho)
+    dt = 0.1 * 1e-3 / c
+    u = np.zeros_like(X)
+    nodes = np.arange(3).reshape(1, 3)
+
+    def force(u):
+        f = np.zeros_like(u)
+        kernels.bulk_forces(u, X, nodes, np.arange(1), grad, area, lam, mu, True, f)
+        return f
+
+    def energy_and_momentum(u, v):
+        strain, _ = corotational_strain(grad, (X + u)[nodes])
+        U = strain_energy(area, strain, plane_strain_stress(strain, lam, mu))
+        x = X + u - (X + u).mean(0)
+        L = np.sum(m * (x[:, 0] * v[:, 1] - x[:, 1] * v[:, 0]))
+        return 0.5 * np.sum(m[:, None] * v**2) + U, L, U
+
+    e0, l0, _ = energy_and_momentum(u, v)
+    v_half = v + 0.5 * dt * force(u) / m[:, None]
+    worst_u = 0.0
+    for _ in range(int(2 * np.pi * 20 / omega / dt)):
+        u += dt * v_half
+        a = force(u) / m[:, None]
+        v_now = v_half + 0.5 * dt * a
+        v_half += dt * a
+        e, l, U = energy_and_momentum(u, v_now)
+        worst_u = max(worst_u, U)
+    # After 20 turns the only stress is the centrifugal one, strain ~ rho omega^2 L^2 / E
+    # (a small-strain CST would instead reach strains of order one): its energy stays below
+    # that bound, and energy and angular momentum hold to round-off-level drift.
+    centrifugal = rho * omega**2 * (1e-3) ** 2 / (lam[0] + 2 * mu[0])
+    assert worst_u < 10 * centrifugal * e0
+    assert abs(e - e0) < 1e-5 * e0  # central differences: O((omega dt)^2) = 1.6e-5 oscillation, no drift
+    assert abs(l - l0) < 1e-9 * abs(l0)

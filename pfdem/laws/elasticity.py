@@ -45,6 +45,33 @@ def cst_strain(grad: np.ndarray, u: np.ndarray) -> np.ndarray:
     return np.stack([exx, eyy, gxy], axis=-1)
 
 
+def corotational_strain(grad: np.ndarray, x: np.ndarray):
+    """Co-rotational (Biot) strain of each triangle and its rotation angle, from current nodes x (c, 3, 2).
+
+    F = sum_i x_i (x) grad N_i (reference gradients); the rotation of its polar decomposition
+    F = R U is theta = atan2(F_10 - F_01, F_00 + F_11), and U = R^T F is symmetric; the strain
+    is e = U - I as [e_xx, e_yy, 2 e_xy]. A rigid motion gives zero strain at any rotation, and
+    for small rotations e is the small strain.
+    """
+    f = np.einsum("cia,cib->cab", x, grad)
+    theta = np.arctan2(f[:, 1, 0] - f[:, 0, 1], f[:, 0, 0] + f[:, 1, 1])
+    c, s = np.cos(theta), np.sin(theta)
+    u00 = c * f[:, 0, 0] + s * f[:, 1, 0]
+    u11 = -s * f[:, 0, 1] + c * f[:, 1, 1]
+    u01 = c * f[:, 0, 1] + s * f[:, 1, 1]
+    u10 = -s * f[:, 0, 0] + c * f[:, 1, 0]
+    return np.stack([u00 - 1.0, u11 - 1.0, u01 + u10], axis=-1), theta
+
+
+def rotate_stress(stress: np.ndarray, theta: np.ndarray) -> np.ndarray:
+    """R s R^T for stresses [s_xx, s_yy, s_xy] in the element's rotated frame."""
+    c, s = np.cos(theta), np.sin(theta)
+    sxx, syy, sxy = stress[:, 0], stress[:, 1], stress[:, 2]
+    return np.stack([c * c * sxx - 2 * c * s * sxy + s * s * syy,
+                     s * s * sxx + 2 * c * s * sxy + c * c * syy,
+                     c * s * (sxx - syy) + (c * c - s * s) * sxy], axis=-1)
+
+
 def plane_strain_stress(strain: np.ndarray, lam, mu) -> np.ndarray:
     """s_xx = (lambda + 2 mu) e_xx + lambda e_yy,  s_yy = lambda e_xx + (lambda + 2 mu) e_yy,  s_xy = mu g_xy."""
     exx, eyy, gxy = strain[..., 0], strain[..., 1], strain[..., 2]

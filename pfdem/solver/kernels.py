@@ -1,6 +1,6 @@
 """Compiled (numba) time-stepping kernels: one pass over the cells, one over the cohesive edges.
 
-They compute exactly the equations of :mod:`pfdem.laws` (the CST bulk of
+They compute exactly the equations of :mod:`pfdem.laws` (the co-rotational CST bulk of
 ``laws.elasticity``, whose numpy form the tests compare them with, and the cohesive law
 itself, whose scalar ufuncs they call), fused so that each node's force is gathered,
 computed and scattered without temporary arrays. Loops run in the given order
@@ -17,24 +17,49 @@ from pfdem.laws.cohesive import damage_after, normal_traction, shear_traction
 
 
 @njit(cache=True)
-def bulk_forces(u, cell_nodes, cells, grad, area, lam, mu, f):
-    """f_i -= A B_i^T s for each listed cell: e from dN_i, s = plane-strain Hooke (CST)."""
+def bulk_forces(u, X, cell_nodes, cells, grad, area, lam, mu, corotational, f):
+    """f_i -= A P grad N_i for each listed cell (CST, plane-strain Hooke's law).
+
+    Co-rotational: F = sum_i x_i (x) grad N_i with x = X + u, R(theta) its polar rotation,
+    theta = atan2(F_10 - F_01, F_00 + F_11), Biot strain e = R^T F - I, s = D e and
+    P = R s (the first Piola stress of e for an isotropic law): exact under any rigid
+    rotation, the small-strain CST for small ones. Otherwise (``corotational`` False,
+    used for damping forces K v) the linear small-strain CST of u.
+    """
     for c in cells:
-        exx = eyy = gxy = 0.0
-        for i in range(3):
-            n = cell_nodes[c, i]
-            exx += grad[c, i, 0] * u[n, 0]
-            eyy += grad[c, i, 1] * u[n, 1]
-            gxy += grad[c, i, 1] * u[n, 0] + grad[c, i, 0] * u[n, 1]
+        if corotational:
+            f00 = f01 = f10 = f11 = 0.0
+            for i in range(3):
+                n = cell_nodes[c, i]
+                x0, x1 = X[n, 0] + u[n, 0], X[n, 1] + u[n, 1]
+                f00 += x0 * grad[c, i, 0]
+                f01 += x0 * grad[c, i, 1]
+                f10 += x1 * grad[c, i, 0]
+                f11 += x1 * grad[c, i, 1]
+            theta = np.arctan2(f10 - f01, f00 + f11)
+            cs, sn = np.cos(theta), np.sin(theta)
+            exx = cs * f00 + sn * f10 - 1.0
+            eyy = -sn * f01 + cs * f11 - 1.0
+            gxy = (cs * f01 + sn * f11) + (-sn * f00 + cs * f10)
+        else:
+            cs, sn = 1.0, 0.0
+            exx = eyy = gxy = 0.0
+            for i in range(3):
+                n = cell_nodes[c, i]
+                exx += grad[c, i, 0] * u[n, 0]
+                eyy += grad[c, i, 1] * u[n, 1]
+                gxy += grad[c, i, 1] * u[n, 0] + grad[c, i, 0] * u[n, 1]
         m2 = lam[c] + 2.0 * mu[c]
         sxx = m2 * exx + lam[c] * eyy
         syy = lam[c] * exx + m2 * eyy
         sxy = mu[c] * gxy
+        p00, p01 = cs * sxx - sn * sxy, cs * sxy - sn * syy
+        p10, p11 = sn * sxx + cs * sxy, sn * sxy + cs * syy
         a = area[c]
         for i in range(3):
             n = cell_nodes[c, i]
-            f[n, 0] -= a * (sxx * grad[c, i, 0] + sxy * grad[c, i, 1])
-            f[n, 1] -= a * (sxy * grad[c, i, 0] + syy * grad[c, i, 1])
+            f[n, 0] -= a * (p00 * grad[c, i, 0] + p01 * grad[c, i, 1])
+            f[n, 1] -= a * (p10 * grad[c, i, 0] + p11 * grad[c, i, 1])
 
 
 @njit(cache=True)
@@ -85,7 +110,8 @@ def warm_up() -> None:
     nodes = np.arange(6).reshape(2, 3)
     grad = np.ones((2, 3, 2))
     one = np.ones(2)
-    bulk_forces(u, nodes, np.arange(2), grad, one, one, one, f)
+    bulk_forces(u, u, nodes, np.arange(2), grad, one, one, one, True, f)
+    bulk_forces(u, u, nodes, np.arange(2), grad, one, one, one, False, f)
     ab = np.array([[0, 1]])
     four = np.ones(2)
     cohesive_forces(u, ab, ab + 3, np.ones((1, 2)), np.ones((1, 2)), four, four, four, four, four, four, four,

@@ -1,5 +1,7 @@
 """One rank's share of the FDEM model: nodes, masses, bulk and cohesive kernels, borehole load.
 
+The bulk is the co-rotational CST (exact under rigid rotation of any size).
+
 Layout (``interfaces.model = "intrinsic"``): every triangle has its own three nodes
 (node ``3c + k`` is vertex k of local cell c), the dofs live on the DMPlex cells
 (6 per cell) and the cohesive edges tie the nodes of neighbouring cells. With
@@ -22,7 +24,7 @@ from __future__ import annotations
 import numpy as np
 
 from pfdem.laws import cohesive as law
-from pfdem.laws.elasticity import cst_gradients, cst_stiffness_row_sums, cst_strain, lame, plane_strain_stress
+from pfdem.laws.elasticity import cst_gradients, cst_stiffness_row_sums, corotational_strain, lame, plane_strain_stress, rotate_stress
 from pfdem.mesh.topology import BOREHOLE, GRAIN_BOUNDARY, INTRAGRANULAR
 from pfdem.solver import kernels
 
@@ -154,7 +156,7 @@ class Model:
     def internal_forces(self, u, f) -> float:
         """Add the bulk and cohesive forces at displacements u to f (compiled kernels); update the
         damage and return the energy dissipated by this step's damage growth on owned edges."""
-        kernels.bulk_forces(u, self.cell_nodes, self.bulk_cells, self.grad, self.area, self.lam, self.mu, f)
+        kernels.bulk_forces(u, self.X, self.cell_nodes, self.bulk_cells, self.grad, self.area, self.lam, self.mu, True, f)
         if not self.ncoh:
             return 0.0
         return kernels.cohesive_forces(u, self.nodeA, self.nodeB, self.coh_n, self.coh_t, self.weight, self.kn, self.ks,
@@ -165,7 +167,7 @@ class Model:
         """Add stiffness-proportional damping, f -= beta K v: the bulk stiffness and the cohesive
         springs at their current damage, applied to the velocities (beta = 2 xi / omega_max)."""
         fd = np.zeros_like(f)
-        kernels.bulk_forces(v, self.cell_nodes, self.bulk_cells, self.grad, self.area, self.lam, self.mu, fd)
+        kernels.bulk_forces(v, self.X, self.cell_nodes, self.bulk_cells, self.grad, self.area, self.lam, self.mu, False, fd)
         if self.ncoh:
             dvn, dvs = self.separations(v)
             tn, ts = law.tractions(dvn, dvs, self.damage, self.kn, self.ks)
@@ -224,9 +226,11 @@ class Model:
 
     # ----------------------------------------------------------------------- bulk
     def bulk_state(self, u, cells):
-        """Strain and stress of the given cells (numpy: for energies, gauges and frames when due)."""
-        strain = cst_strain(self.grad[cells], u[self.cell_nodes[cells]])
-        return strain, plane_strain_stress(strain, self.lam[cells], self.mu[cells])
+        """Co-rotational strain and stress of the given cells, the stress turned back to x-y
+        (numpy: for energies, gauges and frames when due)."""
+        strain, theta = corotational_strain(self.grad[cells], self.X[self.cell_nodes[cells]] + u[self.cell_nodes[cells]])
+        local = plane_strain_stress(strain, self.lam[cells], self.mu[cells])
+        return strain, local, rotate_stress(local, theta)
 
     def _scatter(self, f, nodes, values):
         f[:, 0] += np.bincount(nodes, values[:, 0], minlength=self.nnodes)

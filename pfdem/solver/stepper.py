@@ -109,7 +109,7 @@ class Simulation:
         for gauge, k, lam in self.gauges:
             nodes = m.cell_nodes[k]
             uu, vv = lam @ u[nodes], lam @ v[nodes]
-            s = m.bulk_state(u, np.array([k]))[1][0]
+            s = m.bulk_state(u, np.array([k]))[2][0]
             th = math.atan2(gauge.position[1] - cy, gauge.position[0] - cx)
             c, sn = math.cos(th), math.sin(th)
             srr = s[0] * c * c + s[1] * sn * sn + 2 * s[2] * sn * c
@@ -222,8 +222,8 @@ class Simulation:
         adv = m.advanced
         kinetic = 0.5 * float(np.sum(m.mass[adv, None] * v[adv] ** 2))
         cells = m.owned_cells
-        strain, stress = m.bulk_state(u, cells)
-        strain_e = strain_energy(m.area[cells], strain, stress)
+        strain, local, _ = m.bulk_state(u, cells)
+        strain_e = strain_energy(m.area[cells], strain, local)
         coh_e = m.cohesive_energy() if m.ncoh else 0.0
         local = np.array([kinetic, strain_e, coh_e, w_coh, w_ext])
         total = self.comm.allreduce(local, op=MPI.SUM) if self.comm.size > 1 else local
@@ -321,7 +321,7 @@ class Simulation:
         if "velocity" in fields:
             node_f["velocity"] = v[nodes]
         if fields & {"stress", "von_mises"}:
-            _, stress = m.bulk_state(u, cells)
+            _, _, stress = m.bulk_state(u, cells)
             if "stress" in fields:
                 cell_f["stress"] = stress
             if "von_mises" in fields:
