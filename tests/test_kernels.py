@@ -99,3 +99,67 @@ def test_spinning_triangle_keeps_zero_stress_energy_and_angular_momentum():
     assert worst_u < 10 * centrifugal * e0
     assert abs(e - e0) < 1e-5 * e0  # central differences: O((omega dt)^2) = 1.6e-5 oscillation, no drift
     assert abs(l - l0) < 1e-9 * abs(l0)
+
+
+def cohesive_case(seed, ne=30):
+    """Edges p-q with coincident A and B nodes in the reference configuration."""
+    rng = np.random.default_rng(seed)
+    node_a = np.arange(2 * ne).reshape(ne, 2)
+    node_b = node_a + 2 * ne
+    p = rng.random((ne, 2)) * 1e-2
+    angle = rng.random(ne) * 2 * np.pi
+    q = p + 5e-4 * np.column_stack([np.cos(angle), np.sin(angle)])
+    X = np.zeros((4 * ne, 2))
+    X[node_a[:, 0]] = X[node_b[:, 0]] = p
+    X[node_a[:, 1]] = X[node_b[:, 1]] = q
+    return rng, node_a, node_b, X
+
+
+def current_frame_reference(x, node_a, node_b):
+    t = x[node_a[:, 1]] + x[node_b[:, 1]] - x[node_a[:, 0]] - x[node_b[:, 0]]
+    t /= np.linalg.norm(t, axis=1)[:, None]
+    n = np.column_stack([t[:, 1], -t[:, 0]])
+    jump = x[node_b] - x[node_a]
+    return n, t, np.einsum("epi,ei->ep", jump, n).ravel(), np.einsum("epi,ei->ep", jump, t).ravel()
+
+
+def run_kernel(u, X, node_a, node_b, ne):
+    k = np.full(2 * ne, 1e15)
+    sn, ss, g = np.full(2 * ne, 30e6), np.full(2 * ne, 60e6), np.full(2 * ne, 50.0)
+    w = np.full(2 * ne, 2.5e-4)
+    damage, dn, ds = np.zeros(2 * ne), np.zeros(2 * ne), np.zeros(2 * ne)
+    f = np.zeros_like(u)
+    dissipated = kernels.cohesive_forces(u, X, node_a, node_b, np.ones(ne), w, k, k, sn, ss, g, g,
+                                         damage, dn, ds, np.ones(2 * ne, bool), f)
+    return f, damage, dn, ds, dissipated, (k, sn, ss, g, w)
+
+
+def test_cohesive_kernel_equals_the_law_in_the_current_frame_and_counts_dissipation():
+    ne = 30
+    rng, node_a, node_b, X = cohesive_case(4, ne)
+    u = rng.normal(size=(4 * ne, 2)) * 5e-8
+    f, damage, dn, ds, dissipated, (k, sn, ss, g, w) = run_kernel(u, X, node_a, node_b, ne)
+    n, t, dn_ref, ds_ref = current_frame_reference(X + u, node_a, node_b)
+    d_ref = law.update_damage(dn_ref, ds_ref, np.zeros(2 * ne), k, k, sn, ss, g, g)
+    tn, ts = law.tractions(dn_ref, ds_ref, d_ref, k, k)
+    assert np.allclose(dn, dn_ref, rtol=1e-9, atol=1e-20) and np.allclose(ds, ds_ref, rtol=1e-9, atol=1e-20)
+    assert np.allclose(damage, d_ref, rtol=1e-9, atol=1e-12)
+    assert (damage > 0).any() and (damage < 1).any()
+    force = (w * tn).reshape(-1, 2)[..., None] * n[:, None] + (w * ts).reshape(-1, 2)[..., None] * t[:, None]
+    assert np.allclose(f[node_a.ravel()], force.reshape(-1, 2), rtol=1e-6, atol=1e-9 * np.abs(force).max())
+    assert np.allclose(f[node_b.ravel()], -force.reshape(-1, 2), rtol=1e-6, atol=1e-9 * np.abs(force).max())
+    psi0 = 0.5 * law.undamaged_energy(dn_ref, ds_ref, k, k)  # mean of the zero start and the end
+    assert np.isclose(dissipated, np.sum(w * psi0 * d_ref), rtol=1e-6)
+
+
+def test_a_rigidly_rotated_cohesive_edge_keeps_its_separations():
+    ne = 30
+    rng, node_a, node_b, X = cohesive_case(6, ne)
+    u = rng.normal(size=(4 * ne, 2)) * 2e-8
+    f, _, dn, ds, _, _ = run_kernel(u, X, node_a, node_b, ne)
+    angle = 1.0
+    rot = np.array([[np.cos(angle), -np.sin(angle)], [np.sin(angle), np.cos(angle)]])
+    turned = (X + u) @ rot.T - X
+    f_rot, _, dn_rot, ds_rot, _, _ = run_kernel(turned, X, node_a, node_b, ne)
+    assert np.allclose(dn_rot, dn, rtol=1e-6, atol=1e-15) and np.allclose(ds_rot, ds, rtol=1e-6, atol=1e-15)
+    assert np.allclose(f_rot, f @ rot.T, rtol=1e-5, atol=1e-6 * np.abs(f).max())
