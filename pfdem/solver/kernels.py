@@ -63,32 +63,24 @@ def bulk_forces(u, X, cell_nodes, cells, grad, area, lam, mu, corotational, f):
 
 
 @njit(cache=True)
-def cohesive_forces(u, X, node_a, node_b, side, weight, kn, ks, tn0, ts0, gI, gII,
+def cohesive_forces(u, node_a, node_b, normal, tangent, weight, kn, ks, tn0, ts0, gI, gII,
                     damage, dn, ds, owned_point, f):
     """Damage update, tractions and forces at the two end points of every cohesive edge.
 
-    The frame is the current one: t along the mid-line of the two faces, from point p to q,
-    t = (x_qA + x_qB - x_pA - x_pB)/|...|, and n = side (t_y, -t_x) pointing from A to B
-    (``side`` = +-1, fixed in the reference configuration), so that a rigidly rotated
-    edge is unstressed. d = x_B - x_A, d_n = d.n, d_s = d.t; f_A += w (t_n n + t_s t),
-    f_B -= the same.
+    d = u_B - u_A, d_n = d.n, d_s = d.t; f_A += w (t_n n + t_s t), f_B -= the same.
     ``dn``, ``ds`` hold the previous separations on entry and the new ones on return;
     returns the energy dissipated by owned points, sum w psi_0 dD (psi_0 at the mean
     of the old and new separations).
     """
     dissipated = 0.0
     for e in range(node_a.shape[0]):
-        pa, qa, pb, qb = node_a[e, 0], node_a[e, 1], node_b[e, 0], node_b[e, 1]
-        tx = X[qa, 0] + u[qa, 0] + X[qb, 0] + u[qb, 0] - X[pa, 0] - u[pa, 0] - X[pb, 0] - u[pb, 0]
-        ty = X[qa, 1] + u[qa, 1] + X[qb, 1] + u[qb, 1] - X[pa, 1] - u[pa, 1] - X[pb, 1] - u[pb, 1]
-        length = np.sqrt(tx * tx + ty * ty)
-        tx, ty = tx / length, ty / length
-        nx, ny = side[e] * ty, -side[e] * tx
+        nx, ny = normal[e, 0], normal[e, 1]
+        tx, ty = tangent[e, 0], tangent[e, 1]
         for p in range(2):
             k = 2 * e + p
             a, b = node_a[e, p], node_b[e, p]
-            jx = X[b, 0] + u[b, 0] - X[a, 0] - u[a, 0]
-            jy = X[b, 1] + u[b, 1] - X[a, 1] - u[a, 1]
+            jx = u[b, 0] - u[a, 0]
+            jy = u[b, 1] - u[a, 1]
             new_n = jx * nx + jy * ny
             new_s = jx * tx + jy * ty
             before = damage[k]
@@ -122,8 +114,7 @@ def warm_up() -> None:
     bulk_forces(u, u, nodes, np.arange(2), grad, one, one, one, False, f)
     ab = np.array([[0, 1]])
     four = np.ones(2)
-    x = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0], [0.0, 0.0], [1.0, 0.0], [0.0, -1.0]])
-    cohesive_forces(u, x, ab, ab + 3, np.ones(1), four, four, four, four, four, four, four,
+    cohesive_forces(u, ab, ab + 3, np.ones((1, 2)), np.ones((1, 2)), four, four, four, four, four, four, four,
                     np.zeros(2), np.zeros(2), np.zeros(2), np.ones(2, np.bool_), f)
 
 

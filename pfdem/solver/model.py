@@ -115,8 +115,6 @@ class Model:
         towards_b = np.einsum("ij,ij->i", n, part.cell_xy[cb].mean(1) - part.cell_xy[ca].mean(1)) > 0
         n[~towards_b] *= -1
         self.coh_t, self.coh_n = t, n
-        # n = side (t_y, -t_x): which way the normal turns from the tangent (the kernel's current frame)
-        self.coh_side = np.where(np.einsum("ij,ij->i", n, np.stack([t[:, 1], -t[:, 0]], axis=1)) > 0, 1.0, -1.0)
         self.coh_mid = 0.5 * (xp + xq)
         self.ncoh = len(edges)
         # Parameters per edge, then per integration point (2 per edge).
@@ -161,7 +159,7 @@ class Model:
         kernels.bulk_forces(u, self.X, self.cell_nodes, self.bulk_cells, self.grad, self.area, self.lam, self.mu, True, f)
         if not self.ncoh:
             return 0.0
-        return kernels.cohesive_forces(u, self.X, self.nodeA, self.nodeB, self.coh_side, self.weight, self.kn, self.ks,
+        return kernels.cohesive_forces(u, self.nodeA, self.nodeB, self.coh_n, self.coh_t, self.weight, self.kn, self.ks,
                                        self.tn0, self.ts0, self.gI, self.gII, self.damage, self.dn, self.ds,
                                        self.owned_point, f)
 
