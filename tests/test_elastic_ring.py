@@ -108,3 +108,16 @@ def test_viscous_damping_dissipates_and_keeps_the_balance(tmp_path):
     run_pfdem("run", "paper-baseline", "-o", str(undamped), "-q", *args0)
     s0 = __import__("json").loads((undamped / "summary.json").read_text())
     assert summary["dt_stable_estimate"] == pytest.approx(s0["dt_stable_estimate"] * (np.sqrt(1.01) - 0.1), rel=1e-9)
+
+
+def test_corotational_kinematics_agree_with_small_strain_at_small_strain(tmp_path):
+    _, g_small, _ = run_ring(tmp_path, 0.5e-3)
+    args = []
+    for s in ring_scene(0.5e-3) + ["solver.kinematics='corotational'"]:
+        args += ["--set", s]
+    out = tmp_path / "corot"
+    r = run_pfdem("run", "paper-baseline", "-o", str(out), "-q", *args)
+    assert r.returncode == 0, r.stderr
+    g = np.genfromtxt(out / "gauges.csv", delimiter=",", names=True, dtype=None, encoding=None)
+    # strains here are ~1e-3, so the two kinematics differ at that relative level only
+    assert np.abs(g["vx"] - g_small["vx"]).max() < 1e-2 * np.abs(g_small["vx"]).max()

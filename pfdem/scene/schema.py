@@ -138,6 +138,7 @@ class Explosive:
 class Solver:
     cfl: float = key(0.5, positive(), "fraction of the stable time step")
     damping: float = key(0.0, nonnegative(), "viscous damping ratio at the highest frequency")
+    kinematics: str = key("small_strain", one_of("small_strain", "corotational"), "bulk kinematics of the triangles")
 
 
 FIELDS = ("displacement", "velocity", "stress", "von_mises", "damage")

@@ -1,6 +1,7 @@
 """One rank's share of the FDEM model: nodes, masses, bulk and cohesive kernels, borehole load.
 
-The bulk is the co-rotational CST (exact under rigid rotation of any size).
+The bulk is the small-strain CST, or with ``solver.kinematics = "corotational"`` the
+co-rotational CST (exact under rigid rotation of any size).
 
 Layout (``interfaces.model = "intrinsic"``): every triangle has its own three nodes
 (node ``3c + k`` is vertex k of local cell c), the dofs live on the DMPlex cells
@@ -24,7 +25,8 @@ from __future__ import annotations
 import numpy as np
 
 from pfdem.laws import cohesive as law
-from pfdem.laws.elasticity import cst_gradients, cst_stiffness_row_sums, corotational_strain, lame, plane_strain_stress, rotate_stress
+from pfdem.laws.elasticity import (corotational_strain, cst_gradients, cst_stiffness_row_sums, cst_strain, lame,
+                                   plane_strain_stress, rotate_stress)
 from pfdem.mesh.topology import BOREHOLE, GRAIN_BOUNDARY, INTRAGRANULAR
 from pfdem.solver import kernels
 
@@ -52,6 +54,7 @@ class Model:
         g = scene.geometry
         self.scene, self.part = scene, part
         self.intrinsic = scene.interfaces.model == "intrinsic"
+        self.corotational = scene.solver.kinematics == "corotational"
         ncell = len(part.cell_id)
         self.owned_cells = np.flatnonzero(part.owned)
         self.E, self.nu, self.rho = cell_materials(scene, part)
@@ -156,7 +159,8 @@ class Model:
     def internal_forces(self, u, f) -> float:
         """Add the bulk and cohesive forces at displacements u to f (compiled kernels); update the
         damage and return the energy dissipated by this step's damage growth on owned edges."""
-        kernels.bulk_forces(u, self.X, self.cell_nodes, self.bulk_cells, self.grad, self.area, self.lam, self.mu, True, f)
+        kernels.bulk_forces(u, self.X, self.cell_nodes, self.bulk_cells, self.grad, self.area, self.lam, self.mu,
+                            self.corotational, f)
         if not self.ncoh:
             return 0.0
         return kernels.cohesive_forces(u, self.nodeA, self.nodeB, self.coh_n, self.coh_t, self.weight, self.kn, self.ks,
@@ -226,9 +230,14 @@ class Model:
 
     # ----------------------------------------------------------------------- bulk
     def bulk_state(self, u, cells):
-        """Co-rotational strain and stress of the given cells, the stress turned back to x-y
+        """Strain, stress in the element frame and stress in x-y of the given cells
         (numpy: for energies, gauges and frames when due)."""
-        strain, theta = corotational_strain(self.grad[cells], self.X[self.cell_nodes[cells]] + u[self.cell_nodes[cells]])
+        nodes = self.cell_nodes[cells]
+        if not self.corotational:
+            strain = cst_strain(self.grad[cells], u[nodes])
+            stress = plane_strain_stress(strain, self.lam[cells], self.mu[cells])
+            return strain, stress, stress
+        strain, theta = corotational_strain(self.grad[cells], self.X[nodes] + u[nodes])
         local = plane_strain_stress(strain, self.lam[cells], self.mu[cells])
         return strain, local, rotate_stress(local, theta)
 
