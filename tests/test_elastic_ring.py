@@ -1,5 +1,6 @@
 """The elastic ring (model "none", homogeneous, pulse load) against the 1D axisymmetric reference."""
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -24,11 +25,12 @@ def ring_scene(h):
             "{name='r5', position=[5e-3, 0.0]}, {name='r7', position=[7e-3, 0.0]}]"]
 
 
-def run_ring(tmp_path, h, ranks=1):
+def run_ring(tmp_path, h, ranks=1, extra=(), name=None):
+    """Run the ring scene (plus ``extra`` settings); return its folder, gauges and energies."""
     args = []
-    for s in ring_scene(h):
+    for s in ring_scene(h) + list(extra):
         args += ["--set", s]
-    out = tmp_path / f"ring{h}-{ranks}"
+    out = tmp_path / (name or f"ring{h}-{ranks}")
     r = run_pfdem("run", "paper-baseline", "-o", str(out), "-q", *args, ranks=ranks)
     assert r.returncode == 0, r.stderr
     g = np.genfromtxt(out / "gauges.csv", delimiter=",", names=True, dtype=None, encoding=None)
@@ -89,35 +91,18 @@ def test_continuous_mesh_on_two_ranks_equals_serial(tmp_path):
 
 
 def test_viscous_damping_dissipates_and_keeps_the_balance(tmp_path):
-    args = []
-    for s in ring_scene(0.5e-3) + ["solver.damping=0.1"]:
-        args += ["--set", s]
-    out = tmp_path / "damped"
-    r = run_pfdem("run", "paper-baseline", "-o", str(out), "-q", *args)
-    assert r.returncode == 0, r.stderr
-    e = np.genfromtxt(out / "energy.csv", delimiter=",", names=True)
+    out, _, e = run_ring(tmp_path, 0.5e-3, extra=["solver.damping=0.1"], name="damped")
     late = e["external_work"] > 0.01 * e["external_work"].max()
     assert np.abs(e["balance_error"][late]).max() < 0.01
     assert e["dissipated"][-1] > 0.01 * e["external_work"].max()  # no cohesive edges: all of it is viscous
-    summary = __import__("json").loads((out / "summary.json").read_text())
+    undamped, _, _ = run_ring(tmp_path, 0.5e-3, name="undamped")
+    damped_dt, plain_dt = (json.loads((d / "summary.json").read_text())["dt_stable_estimate"] for d in (out, undamped))
     # dt_stable shrinks by sqrt(1 + xi^2) - xi
-    undamped = tmp_path / "undamped"
-    args0 = []
-    for s in ring_scene(0.5e-3):
-        args0 += ["--set", s]
-    run_pfdem("run", "paper-baseline", "-o", str(undamped), "-q", *args0)
-    s0 = __import__("json").loads((undamped / "summary.json").read_text())
-    assert summary["dt_stable_estimate"] == pytest.approx(s0["dt_stable_estimate"] * (np.sqrt(1.01) - 0.1), rel=1e-9)
+    assert damped_dt == pytest.approx(plain_dt * (np.sqrt(1.01) - 0.1), rel=1e-9)
 
 
 def test_corotational_kinematics_agree_with_small_strain_at_small_strain(tmp_path):
     _, g_small, _ = run_ring(tmp_path, 0.5e-3)
-    args = []
-    for s in ring_scene(0.5e-3) + ["solver.kinematics='corotational'"]:
-        args += ["--set", s]
-    out = tmp_path / "corot"
-    r = run_pfdem("run", "paper-baseline", "-o", str(out), "-q", *args)
-    assert r.returncode == 0, r.stderr
-    g = np.genfromtxt(out / "gauges.csv", delimiter=",", names=True, dtype=None, encoding=None)
+    _, g, _ = run_ring(tmp_path, 0.5e-3, extra=["solver.kinematics='corotational'"], name="corot")
     # strains here are ~1e-3, so the two kinematics differ at that relative level only
     assert np.abs(g["vx"] - g_small["vx"]).max() < 1e-2 * np.abs(g_small["vx"]).max()
