@@ -13,6 +13,7 @@ from pathlib import Path
 
 from pfdem import __version__
 from pfdem.errors import PfdemError, SceneError
+from pfdem.partition import PARTITIONERS  # a plain tuple: importing it loads no PETSc
 
 
 class Parser(argparse.ArgumentParser):
@@ -39,10 +40,10 @@ def parser() -> argparse.ArgumentParser:
 
     scene_command("scene", "print the fully resolved scene as TOML", output=False)
     mesh = scene_command("mesh", "build and partition the mesh; write OUT/mesh.xdmf", output=True)
-    mesh.add_argument("--partitioner", default="metis", help="metis (default) | ptscotch | simple")
     run = scene_command("run", "run one simulation; write the fields, histories and summary to OUT", output=True)
     run.epilog = "exit status 3: the simulation became numerically unstable"
-    run.add_argument("--partitioner", default="metis", help="metis (default) | ptscotch | simple")
+    for c in (mesh, run):
+        c.add_argument("--partitioner", default="metis", choices=PARTITIONERS, help="metis (default), ptscotch or simple")
     return p
 
 
@@ -112,12 +113,9 @@ def cmd_scene(args, petsc_args) -> int:
 
 def prepare(args, petsc_args):
     """Scene, communicator, mesh (rank 0) and its distribution: what mesh and run share."""
-    from pfdem.partition import PARTITIONERS
     from pfdem.scene import load_scene, warnings
 
     scene = load_scene(args.scene, args.overrides)
-    if args.partitioner not in PARTITIONERS:
-        raise SceneError(f"--partitioner = \"{args.partitioner}\": expected one of {', '.join(PARTITIONERS)}")
     comm = init_petsc(petsc_args)
     if comm.rank == 0 and not args.quiet:
         for w in warnings(scene):

@@ -99,3 +99,32 @@ def test_spinning_triangle_keeps_zero_stress_energy_and_angular_momentum():
     assert worst_u < 10 * centrifugal * e0
     assert abs(e - e0) < 1e-5 * e0  # central differences: O((omega dt)^2) = 1.6e-5 oscillation, no drift
     assert abs(l - l0) < 1e-9 * abs(l0)
+
+
+def test_cohesive_kernel_equals_the_law_and_counts_dissipation():
+    rng = np.random.default_rng(4)
+    ne = 30
+    node_a = np.arange(2 * ne).reshape(ne, 2)
+    node_b = node_a + 2 * ne
+    angle = rng.random(ne) * 2 * np.pi
+    t = np.column_stack([np.cos(angle), np.sin(angle)])
+    n = np.column_stack([t[:, 1], -t[:, 0]])
+    k = np.full(2 * ne, 1e15)
+    strength_n, strength_s, g = np.full(2 * ne, 30e6), np.full(2 * ne, 60e6), np.full(2 * ne, 50.0)
+    w = np.full(2 * ne, 2.5e-4)
+    u = rng.normal(size=(4 * ne, 2)) * 5e-8
+    damage, dn, ds = np.zeros(2 * ne), np.zeros(2 * ne), np.zeros(2 * ne)
+    f = np.zeros_like(u)
+    dissipated = kernels.cohesive_forces(u, node_a, node_b, n, t, w, k, k, strength_n, strength_s, g, g,
+                                         damage, dn, ds, np.ones(2 * ne, bool), f)
+    jump = u[node_b] - u[node_a]
+    dn_ref = np.einsum("epi,ei->ep", jump, n).ravel()
+    ds_ref = np.einsum("epi,ei->ep", jump, t).ravel()
+    d_ref = law.update_damage(dn_ref, ds_ref, np.zeros(2 * ne), k, k, strength_n, strength_s, g, g)
+    tn, ts = law.tractions(dn_ref, ds_ref, d_ref, k, k)
+    assert np.allclose(dn, dn_ref) and np.allclose(ds, ds_ref) and np.array_equal(damage, d_ref)
+    assert (damage > 0).any() and (damage < 1).any()
+    force = (w * tn).reshape(-1, 2)[..., None] * n[:, None] + (w * ts).reshape(-1, 2)[..., None] * t[:, None]
+    assert np.allclose(f[node_a.ravel()], force.reshape(-1, 2)) and np.allclose(f[node_b.ravel()], -force.reshape(-1, 2))
+    psi0 = 0.5 * law.undamaged_energy(dn_ref, ds_ref, k, k)  # mean of the zero start and the end
+    assert np.isclose(dissipated, np.sum(w * psi0 * d_ref))
