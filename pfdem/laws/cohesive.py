@@ -16,8 +16,8 @@ G_II (J/m^2):
   to the origin with the damaged stiffness, and in compression the full normal penalty
   acts whatever the damage (crack faces do not interpenetrate).
 
-The scalar laws are numba ufuncs: numpy calls them on arrays, and the compiled
-time-stepping kernel (:mod:`pfdem.solver.kernels`) calls the very same functions.
+The scalar laws are compiled functions: the time-stepping kernel
+(:mod:`pfdem.solver.kernels`) inlines them, and numpy calls the same source as ufuncs.
 
 For a pure mode the energy dissipated to complete failure is exactly G per unit area.
 Linear softening needs d_mf > d_m0, i.e. G_c larger than the elastic energy stored at
@@ -30,7 +30,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import vectorize
+from numba import njit, vectorize
 
 
 def consistent_stiffness(stiffness, strength, g_min):
@@ -45,9 +45,9 @@ def consistent_stiffness(stiffness, strength, g_min):
 F8 = "float64"
 
 
-@vectorize([f"{F8}({', '.join([F8] * 9)})"], cache=True)
-def damage_after(dn, ds, damage, kn, ks, tn0, ts0, gI, gII):
-    """Damage after separations (dn, ds), given the damage before (a ufunc: scalars or arrays)."""
+@njit(cache=True, inline="always")
+def damage_scalar(dn, ds, damage, kn, ks, tn0, ts0, gI, gII):
+    """Damage after separations (dn, ds) at one point, given the damage before."""
     dnp = max(dn, 0.0)
     ratio = max(kn * dnp / tn0, ks * abs(ds) / ts0)
     if ratio <= 1.0:
@@ -62,16 +62,22 @@ def damage_after(dn, ds, damage, kn, ks, tn0, ts0, gI, gII):
     return max(damage, trial)
 
 
-@vectorize([f"{F8}({F8}, {F8}, {F8})"], cache=True)
-def normal_traction(dn, damage, kn):
+@njit(cache=True, inline="always")
+def normal_scalar(dn, damage, kn):
     """t_n = K_n d_n (1 - D [d_n > 0]), Pa."""
     return kn * dn * (1.0 - damage) if dn > 0.0 else kn * dn
 
 
-@vectorize([f"{F8}({F8}, {F8}, {F8})"], cache=True)
-def shear_traction(ds, damage, ks):
+@njit(cache=True, inline="always")
+def shear_scalar(ds, damage, ks):
     """t_s = K_s d_s (1 - D), Pa."""
     return ks * ds * (1.0 - damage)
+
+
+# The same laws as numpy ufuncs over arrays.
+damage_after = vectorize([f"{F8}({', '.join([F8] * 9)})"], cache=True)(damage_scalar.py_func)
+normal_traction = vectorize([f"{F8}({F8}, {F8}, {F8})"], cache=True)(normal_scalar.py_func)
+shear_traction = vectorize([f"{F8}({F8}, {F8}, {F8})"], cache=True)(shear_scalar.py_func)
 
 
 def update_damage(dn, ds, damage, kn, ks, tn0, ts0, gI, gII):

@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from pfdem.laws.cohesive import damage_after, normal_traction, shear_traction
+from pfdem.laws.cohesive import damage_scalar, normal_scalar, shear_scalar
 
 
 @njit(cache=True)
@@ -84,7 +84,7 @@ def cohesive_forces(u, node_a, node_b, normal, tangent, weight, kn, ks, tn0, ts0
             new_n = jx * nx + jy * ny
             new_s = jx * tx + jy * ty
             before = damage[k]
-            after = damage_after(new_n, new_s, before, kn[k], ks[k], tn0[k], ts0[k], gI[k], gII[k])
+            after = damage_scalar(new_n, new_s, before, kn[k], ks[k], tn0[k], ts0[k], gI[k], gII[k])
             if after > before and owned_point[k]:
                 old_n = max(dn[k], 0.0)
                 cur_n = max(new_n, 0.0)
@@ -92,8 +92,8 @@ def cohesive_forces(u, node_a, node_b, normal, tangent, weight, kn, ks, tn0, ts0
                 dissipated += weight[k] * psi0 * (after - before)
             damage[k] = after
             dn[k], ds[k] = new_n, new_s
-            tn = normal_traction(new_n, after, kn[k]) * weight[k]
-            ts = shear_traction(new_s, after, ks[k]) * weight[k]
+            tn = normal_scalar(new_n, after, kn[k]) * weight[k]
+            ts = shear_scalar(new_s, after, ks[k]) * weight[k]
             fx = tn * nx + ts * tx
             fy = tn * ny + ts * ty
             f[a, 0] += fx
