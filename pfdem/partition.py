@@ -118,6 +118,13 @@ class Partition:
     def owned_cells(self) -> np.ndarray:
         return np.flatnonzero(self.owned)
 
+    def local_cells(self, serial: np.ndarray):
+        """Local indices of the cells with these serial ids, and whether each is on this rank."""
+        order = np.argsort(self.cell_id)
+        pos = np.minimum(np.searchsorted(self.cell_id, serial, sorter=order), len(order) - 1)
+        local = order[pos]
+        return local, self.cell_id[local] == serial
+
 
 def distribute(mesh: Mesh | None, comm, partitioner: str = "metis") -> Partition:
     """Build, partition and distribute the DMPlex; ``mesh`` is needed on rank 0 only."""
@@ -126,7 +133,6 @@ def distribute(mesh: Mesh | None, comm, partitioner: str = "metis") -> Partition
         raise SceneError(f"--partitioner = \"{partitioner}\": expected one of {', '.join(PARTITIONERS)}")
     dm, edge_point = serial_plex(mesh, comm)
     payload_int, payload_xy = point_payload(dm, mesh, edge_point, comm)
-    edge_cut = 0
     if comm.size > 1:
         part = dm.getPartitioner()
         if partitioner == "metis":
@@ -146,20 +152,13 @@ def distribute(mesh: Mesh | None, comm, partitioner: str = "metis") -> Partition
     dm.viewFromOptions("-dm_view")  # e.g. pfdem mesh SCENE -o OUT -- -pfdem_dm_view
     cstart, cend = dm.getHeightStratum(0)
     estart, eend = dm.getHeightStratum(1)
-    owned = np.ones(cend - cstart, bool)
+    vstart, vend = dm.getDepthStratum(0)
     leaves = ghost_points(dm, comm)
-    owned[leaves[(leaves >= cstart) & (leaves < cend)] - cstart] = False
-    if comm.size > 1:
-        edge_cut = count_edge_cut(dm, owned, estart, eend, comm)
+    owned = owned_in(leaves, cstart, cend)
     cells = slice(cstart, cend)
     edges = slice(estart, eend)
-    vstart, vend = dm.getDepthStratum(0)
-    edge_owned = np.ones(eend - estart, bool)
-    edge_owned[leaves[(leaves >= estart) & (leaves < eend)] - estart] = False
-    vertex_owned = np.ones(vend - vstart, bool)
-    vertex_owned[leaves[(leaves >= vstart) & (leaves < vend)] - vstart] = False
     materials = comm.bcast(mesh.materials if comm.rank == 0 else None, root=0)
-    return Partition(
+    part = Partition(
         dm=dm,
         comm=comm,
         cell_id=payload_int[cells, 0].copy(),
@@ -169,16 +168,19 @@ def distribute(mesh: Mesh | None, comm, partitioner: str = "metis") -> Partition
         owned=owned,
         edge_id=payload_int[edges, 0].copy(),
         edge_kind=payload_int[edges, 1].copy(),
-        edge_cut=edge_cut,
+        edge_cut=0,
         materials=materials,
         cell_vertices=payload_int[cells, 3:6].copy(),
         edge_vertices=payload_int[edges, 2:4].copy(),
         edge_cells=payload_int[edges, 4:6].copy(),
-        edge_owned=edge_owned,
+        edge_owned=owned_in(leaves, estart, eend),
         vertex_id=payload_int[vstart:vend, 0].copy(),
-        vertex_owned=vertex_owned,
+        vertex_owned=owned_in(leaves, vstart, vend),
         vertex_xy=dm.getCoordinatesLocal().getArray().reshape(-1, 2).copy(),
     )
+    if comm.size > 1:
+        part.edge_cut = count_edge_cut(part, comm)
+    return part
 
 
 #: Columns of the integer payload per DMPlex point. Cells: (id, grain, mineral, v0, v1, v2, -1);
@@ -230,18 +232,21 @@ def ghost_points(dm, comm) -> np.ndarray:
     return np.asarray(leaves, np.int64)
 
 
-def count_edge_cut(dm, owned, estart, eend, comm) -> int:
-    """Interior edges whose two cells are owned by different ranks (each counted once)."""
+def owned_in(leaves: np.ndarray, start: int, end: int) -> np.ndarray:
+    """Ownership of the points start..end-1: those that are not leaves of the point star forest."""
+    owned = np.ones(end - start, bool)
+    owned[leaves[(leaves >= start) & (leaves < end)] - start] = False
+    return owned
+
+
+def count_edge_cut(part: "Partition", comm) -> int:
+    """Interior edges whose two cells are owned by different ranks (each counted once, by the
+    edge's owner; both cells of an owned edge are local through the overlap)."""
     from mpi4py import MPI
 
-    leaves = ghost_points(dm, comm)
-    ghost_edge = np.zeros(eend - estart, bool)
-    ghost_edge[leaves[(leaves >= estart) & (leaves < eend)] - estart] = True
-    local = 0
-    for e in range(estart, eend):
-        if ghost_edge[e - estart]:
-            continue
-        support = dm.getSupport(e)
-        if len(support) == 2 and owned[support[0]] != owned[support[1]]:
-            local += 1
+    sel = part.edge_owned & (part.edge_cells[:, 1] >= 0)
+    cells, found = part.local_cells(part.edge_cells[sel])
+    if not found.all():
+        raise RuntimeError("an owned edge has a cell outside the ghost layer")
+    local = int((part.owned[cells[:, 0]] != part.owned[cells[:, 1]]).sum())
     return comm.allreduce(local, op=MPI.SUM)

@@ -74,8 +74,6 @@ class Model:
         self.nnodes = len(self.X)
         self.mass = np.bincount(self.cell_nodes[self.bulk_cells].ravel(),
                                 np.repeat(self.rho[self.bulk_cells] * self.area[self.bulk_cells] / 3, 3), minlength=self.nnodes)
-        self.node_is_advanced = np.zeros(self.nnodes, bool)
-        self.node_is_advanced[self.advanced] = True
         self._setup_cohesive(scene, part)
         self._setup_borehole(part, g)
 
@@ -84,33 +82,25 @@ class Model:
         self.ncoh = 0
         if not self.intrinsic:
             return
-        local = np.argsort(part.cell_id)
-        inner = np.isin(part.edge_kind, (INTRAGRANULAR, GRAIN_BOUNDARY))
-        serial_cells = part.edge_cells[inner]
-        pos = np.searchsorted(part.cell_id, serial_cells, sorter=local)
-        pos = np.minimum(pos, len(local) - 1)
-        both_local = (part.cell_id[local[pos]] == serial_cells).all(1)
-        edges = np.flatnonzero(inner)[both_local]
-        ca, cb = local[pos[both_local, 0]], local[pos[both_local, 1]]
+        inner = np.flatnonzero(np.isin(part.edge_kind, (INTRAGRANULAR, GRAIN_BOUNDARY)))
+        cells, found = part.local_cells(part.edge_cells[inner])
+        both_local = found.all(1)
+        edges = inner[both_local]
+        ca, cb = cells[both_local, 0], cells[both_local, 1]
         touches_owned = part.owned[ca] | part.owned[cb]
         edges, ca, cb = edges[touches_owned], ca[touches_owned], cb[touches_owned]
         # Serial-id order: every node then sums its forces in the same order on any number of
         # ranks, so that results agree to the last bit (fracture amplifies any round-off).
         order = np.argsort(part.edge_id[edges], kind="stable")
         edges, ca, cb = edges[order], ca[order], cb[order]
-        self.coh_edge = edges
         self.coh_owned = part.edge_owned[edges]
         self.coh_kind = part.edge_kind[edges]
         self.coh_id = part.edge_id[edges]
         vp, vq = part.edge_vertices[edges, 0], part.edge_vertices[edges, 1]
 
-        def node_of(cells, vertex):
-            k = np.argmax(part.cell_vertices[cells] == vertex[:, None], axis=1)
-            return self.cell_nodes[cells, k]
-
         # Integration points at the two end nodes (Newton-Cotes/Lobatto): point 0 at p, 1 at q.
-        self.nodeA = np.stack([node_of(ca, vp), node_of(ca, vq)], axis=1)
-        self.nodeB = np.stack([node_of(cb, vp), node_of(cb, vq)], axis=1)
+        self.nodeA = np.stack([self._node_of(ca, vp), self._node_of(ca, vq)], axis=1)
+        self.nodeB = np.stack([self._node_of(cb, vp), self._node_of(cb, vq)], axis=1)
         xp, xq = self.X[self.nodeA[:, 0]], self.X[self.nodeA[:, 1]]
         self.coh_length = np.linalg.norm(xq - xp, axis=1)
         t = (xq - xp) / self.coh_length[:, None]
@@ -148,6 +138,14 @@ class Model:
         self.dn = np.zeros(2 * self.ncoh)  # separations at the last force evaluation
         self.ds = np.zeros(2 * self.ncoh)
         self.owned_point = np.repeat(self.coh_owned, 2)
+
+    def _local_vertex(self, cells, vertex):
+        """Which of its three vertices (0, 1, 2) each cell has at the given serial vertex."""
+        return np.argmax(self.part.cell_vertices[cells] == vertex[:, None], axis=1)
+
+    def _node_of(self, cells, vertex):
+        """The node of each cell at the given serial vertex."""
+        return self.cell_nodes[cells, self._local_vertex(cells, vertex)]
 
     def separations(self, u):
         """Normal and shear opening at the integration points, d = u_B - u_A in the edge frame (2 per edge)."""
@@ -194,21 +192,14 @@ class Model:
     def _setup_borehole(self, part, g):
         """Borehole edges of local cells, as (node a, node b) in the cell's ccw order."""
         hole = np.flatnonzero(part.edge_kind == BOREHOLE)
-        local = np.argsort(part.cell_id)
-        serial = part.edge_cells[hole, 0]
-        pos = np.minimum(np.searchsorted(part.cell_id, serial, sorter=local), len(local) - 1)
-        here = part.cell_id[local[pos]] == serial
-        hole, cells = hole[here], local[pos[here]]
-        if not self.intrinsic:
-            keep = np.ones(len(cells), bool)
-        else:
-            keep = part.owned[cells]
+        cells, here = part.local_cells(part.edge_cells[hole, 0])
+        # Intrinsic: only owned cells' nodes advance here. None: every local edge may load an owned vertex.
+        keep = here & part.owned[cells] if self.intrinsic else here
         hole, cells = hole[keep], cells[keep]
         order = np.argsort(part.edge_id[hole], kind="stable")
         hole, cells = hole[order], cells[order]
-        va, vb = part.edge_vertices[hole, 0], part.edge_vertices[hole, 1]
-        ka = np.argmax(part.cell_vertices[cells] == va[:, None], axis=1)
-        kb = np.argmax(part.cell_vertices[cells] == vb[:, None], axis=1)
+        ka = self._local_vertex(cells, part.edge_vertices[hole, 0])
+        kb = self._local_vertex(cells, part.edge_vertices[hole, 1])
         ccw = (kb - ka) % 3 == 1
         first = np.where(ccw, ka, kb)
         second = np.where(ccw, kb, ka)

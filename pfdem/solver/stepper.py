@@ -76,6 +76,10 @@ class Simulation:
         self._setup_gauges()
         raised = comm.allreduce(int(self.model.coh_raised[self.model.coh_owned].sum()) if self.model.ncoh else 0)
         self.raised_edges = raised
+        # Running figures of the run, reported in summary.json.
+        self.max_abs_balance = 0.0
+        self.max_work = 0.0
+        self.ppv = {g.name: 0.0 for g in scene.gauges}
 
     # ----------------------------------------------------------------- gauges
     def _setup_gauges(self):
@@ -142,7 +146,7 @@ class Simulation:
         return float(q) * self.area_unit
 
     def volume_ratio(self, u) -> float:
-        if not getattr(self.load, "uses_volume", False):
+        if not self.load.uses_volume:
             return 1.0
         return self.hole_area(u) / self.area0
 
@@ -175,7 +179,6 @@ class Simulation:
             self._history(hist, 0.0, 0, u, np.zeros_like(u), w_ext, 0.0, ratio, p)
             t_start = time.perf_counter()
             last_report = t_start
-            self.max_abs_balance = 0.0
             du = np.zeros_like(u)
             v_now = np.zeros_like(u)
             for n in range(nsteps):
@@ -237,7 +240,7 @@ class Simulation:
         energies = None if any_bad else self.energies(u, v, w_ext, w_coh)
         if energies is not None:
             kinetic, strain_e, coh_e, dissipated, w_ext = energies
-            self.max_work = max(getattr(self, "max_work", 0.0), abs(w_ext))
+            self.max_work = max(self.max_work, abs(w_ext))
             held = kinetic + strain_e + coh_e
             # The first steps' energies are dominated by the start-up of central differences.
             if step < WARMUP_STEPS or held <= ENERGY_GROWTH * self.max_work:
@@ -294,7 +297,7 @@ class Simulation:
         kinetic, strain_e, coh_e, dissipated, w_ext_total = energies
         balance = (w_ext_total - kinetic - strain_e - coh_e - dissipated) / max(abs(w_ext_total), TINY)
         if abs(w_ext_total) > 1e-12:
-            self.max_abs_balance = max(getattr(self, "max_abs_balance", 0.0), abs(balance))
+            self.max_abs_balance = max(self.max_abs_balance, abs(balance))
         self.last_energies = energies
         rows = self.gauge_rows(t, u, v)
         self.record_ppv(rows)
@@ -306,8 +309,6 @@ class Simulation:
         hist["load"].write(f"{t!r},{ratio!r},{p!r}\n")
 
     def record_ppv(self, rows):
-        if not hasattr(self, "ppv"):
-            self.ppv = {g.name: 0.0 for g in self.scene.gauges}
         for r in rows:
             self.ppv[r[0]] = max(self.ppv[r[0]], math.hypot(r[5], r[6]))  # (vx, vy)
 
