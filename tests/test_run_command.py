@@ -70,6 +70,8 @@ def test_two_ranks_equal_serial(runs):
     sa, sb = (json.loads((runs[r] / "summary.json").read_text()) for r in (1, 2))
     assert sa["fracture"]["broken"] == sb["fracture"]["broken"]
     assert sum(sa["fracture"]["broken"].values()) > 0
+    # Zones: cracks found across the partition without gathering are those found on one rank.
+    assert sb["zones"] == pytest.approx(sa["zones"], rel=1e-12)
     # Contact took part (edges released to it) and found the same pairs on both.
     assert sa["contact"]["released_edges"] == sb["contact"]["released_edges"] > 0
     # Every broken edge has its mode at initiation, the same on both, and a failure time.
@@ -158,7 +160,7 @@ def test_plot_draws_the_runs_figures_with_its_cracks(runs, tmp_path):
 
     r = run_pfdem("plot", str(runs[1]), "--times", "0.5e-6,1.0e-6")
     assert r.returncode == 0, r.stderr
-    for name in ("crack-map.png", "von-mises.png", "gauges.png", "energy.png"):
+    for name in ("crack-map.png", "zone-map.png", "von-mises.png", "gauges.png", "energy.png"):
         assert (runs[1] / name).stat().st_size > 10_000, name
     # The crack map draws exactly the broken edges of the last frame, by kind.
     segs, kind = crack_segments(runs[1])

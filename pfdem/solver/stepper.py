@@ -37,6 +37,7 @@ from pathlib import Path
 import numpy as np
 from mpi4py import MPI
 
+from pfdem import fracture
 from pfdem.errors import InstabilityError, PfdemError
 from pfdem.laws.elasticity import strain_energy, von_mises
 from pfdem.laws.loads import make_load
@@ -486,37 +487,13 @@ class Simulation:
                                    "last": last if np.isfinite(last) else None}}
 
     def zones(self) -> dict:
-        """Zone figures from the broken edges (see docs/theory.md for the definitions).
-
-        crushed_radius_m: outer radius of the ring of radial bins, starting at the borehole, in
-        which more than half of the edges are broken (0 if the first bin is not);
-        max_radial_crack_m: the largest radius of a broken edge beyond it, minus it;
-        circumferential_crack_length_m: broken edges in the outer third of the specimen whose
-        direction is within 30 degrees of the circumferential direction.
-        """
+        """Crushed zone, radial and circumferential cracks (collective; pfdem.fracture, docs/theory.md)."""
         m, g = self.model, self.scene.geometry
         if not m.ncoh:
-            return {"crushed_radius_m": 0.0, "max_radial_crack_m": 0.0, "circumferential_crack_length_m": 0.0}
-        c = np.asarray(g.center)
-        r = np.linalg.norm(m.coh_mid - c, axis=1)
-        broken = m.edge_damage() >= 1
+            return fracture.no_zones()
         own = m.coh_owned
-        outer = g.outer_radius if g.shape == "ring" else min(g.size) / 2
-        edges = np.linspace(g.inner_radius, outer, 21)
-        nb = np.histogram(r[own & broken], edges)[0]
-        na = np.histogram(r[own], edges)[0]
-        red = lambda x, op=MPI.SUM: self.comm.allreduce(x, op=op) if self.comm.size > 1 else x
-        nb, na = red(nb), red(na)
-        frac = nb / np.maximum(na, 1)
-        k = 0
-        while k < len(frac) and frac[k] > 0.5:
-            k += 1
-        crushed = float(edges[k]) if k > 0 else 0.0
-        rmax = float(r[own & broken].max()) if (own & broken).any() else 0.0
-        rmax = red(rmax, MPI.MAX)
-        radial = max(0.0, rmax - max(crushed, g.inner_radius)) if rmax > 0 else 0.0
-        radial_dir = (m.coh_mid - c) / np.maximum(r, TINY)[:, None]
-        circ = np.abs(np.einsum("ij,ij->i", m.coh_t, radial_dir)) < math.sin(math.radians(30))
-        sel = own & broken & circ & (r > g.inner_radius + 2 * (outer - g.inner_radius) / 3)
-        circumferential = red(float(m.coh_length[sel].sum()))
-        return {"crushed_radius_m": crushed, "max_radial_crack_m": radial, "circumferential_crack_length_m": circumferential}
+        c = np.asarray(g.center, float)
+        outer = fracture.outer_radius(g.shape, g.outer_radius, g.size)
+        ends = np.stack([m.X[m.nodeA[own, 0]], m.X[m.nodeA[own, 1]]], axis=1)
+        return fracture.zones(np.linalg.norm(m.coh_mid[own] - c, axis=1), m.edge_damage()[own] >= 1, ends,
+                              m.coh_vertices[own], m.coh_length[own], c, g.inner_radius, outer, self.comm)
