@@ -96,35 +96,53 @@ def crack_segments(out: Path, frame: int = -1):
         return xy[broken], f["cohesive/kind"][:][broken]
 
 
-def plot_run(out: Path, times=(3.4e-6, 7.3e-6), vmax: float = 200e6) -> list[Path]:
-    """PNG figures of a finished run into OUT: crack-map.png (cracks over the grains, by
-    kind, at the last frame), von-mises.png (the frames nearest ``times``, 0..vmax),
-    gauges.png (velocity histories and their amplitude spectra) and energy.png."""
+#: Zone classes of pfdem.fracture.edge_zones: crushed, radial, circumferential, other, microcrack.
+ZONE_COLOURS = {1: "#7f7f7f", 2: "#d62728", 3: "#1f77b4", 4: "#2ca02c", 5: "#ff9f1c"}
+
+
+def edge_zone_classes(out: Path, frame: int = -1):
+    """Every cohesive edge of a frame (segments (n, 2, 2), reference configuration) with its zone
+    class (pfdem.fracture.edge_zones) and the zone figures, from fields.h5 and scene.toml. The
+    file keeps each edge's end points; equal coordinates are one mesh vertex."""
+    import h5py
+
+    from pfdem import fracture
+
+    with h5py.File(out / "fields.h5", "r") as f:
+        if "cohesive" not in f:
+            return np.zeros((0, 2, 2)), np.zeros(0, np.int8), fracture.no_zones()
+        name = sorted(f["frames"])[frame]
+        broken = f[f"frames/{name}/broken"][:] > 0
+        xy = f["cohesive/geometry"][:][f["cohesive/topology"][:]]
+    _, vertices = np.unique(xy.reshape(-1, 2), axis=0, return_inverse=True)
+    g = scene_value(out / "scene.toml", "geometry")
+    center = np.asarray(g["center"], float)
+    outer = fracture.outer_radius(g["shape"], g.get("outer_radius"), g.get("size"))
+    mid = xy.mean(1)
+    z, classes = fracture.edge_zones(np.hypot(*(mid - center).T), broken, xy, vertices.reshape(-1, 2),
+                                     np.linalg.norm(xy[:, 1] - xy[:, 0], axis=1), center, g["inner_radius"], outer)
+    return xy, classes, z
+
+
+def grain_tint(out: Path):
+    """The reference cells (n, 3, 2) and their colours: grains tinted by mineral, shaded per grain."""
     import h5py
     import matplotlib
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    from matplotlib.collections import LineCollection, PolyCollection
-
-    out = Path(out)
-    written = []
     with h5py.File(out / "fields.h5", "r") as f:
         xy = f["bulk/geometry"][:].reshape(-1, 3, 2)
         mineral, grain = f["bulk/mineral"][:], f["bulk/grain"][:]
-        frames = sorted(f["frames"])
-        ftimes = frame_times(out)
-        picks = sorted({int(np.argmin(np.abs(ftimes - t))) for t in times})
-        snaps = [(ftimes[k], f[f"frames/{frames[k]}/von_mises"][:],
-                  f[f"frames/{frames[k]}/displacement"][:].reshape(-1, 3, 2)) for k in picks
-                 if "von_mises" in f[f"frames/{frames[k]}"]]
     shade = 0.85 + 0.15 * np.random.default_rng(0).random(int(grain.max()) + 1)
     tint = np.array([matplotlib.colors.to_rgb(MINERAL_COLOURS[m % len(MINERAL_COLOURS)]) for m in mineral])
-    tint = np.clip(tint * shade[grain, None], 0, 1)
+    return xy, np.clip(tint * shade[grain, None], 0, 1)
 
-    # Crack map, like the study's Figs. 6-8.
-    segs, kind = crack_segments(out)
-    fig, ax = plt.subplots(figsize=(7, 7), dpi=150)
+
+def draw_crack_map(ax, out: Path, frame: int = -1, legend: bool = True) -> None:
+    """Cracks of a frame over the grains, by kind, like the study's Figs. 6-8."""
+    from matplotlib.collections import LineCollection, PolyCollection
+
+    xy, tint = grain_tint(out)
+    segs, kind = crack_segments(out, frame)
     ax.add_collection(PolyCollection(xy, facecolors=tint, edgecolors="none"))
     for k, label in ((0, "transgranular"), (1, "intergranular")):
         sel = kind == k
@@ -132,9 +150,63 @@ def plot_run(out: Path, times=(3.4e-6, 7.3e-6), vmax: float = 200e6) -> list[Pat
                                          label=f"{label} ({int(sel.sum())})"))
     ax.autoscale()
     ax.set_aspect("equal")
+    if legend:
+        ax.legend(loc="upper right", fontsize=8)
+    ax.set_title(f"cracks at t = {frame_times(out)[frame] * 1e6:.2f} us")
+
+
+def draw_zone_map(ax, out: Path, frame: int = -1) -> dict:
+    """Broken edges of a frame by zone class (crushed, radial, circumferential, ...) as
+    summary.json counts them, the crushed radius dashed; returns the zone figures."""
+    import matplotlib.pyplot as plt
+    from matplotlib.collections import LineCollection, PolyCollection
+
+    from pfdem.fracture import CLASS_NAMES
+
+    xy, tint = grain_tint(out)
+    segs, classes, z = edge_zone_classes(out, frame)
+    ax.add_collection(PolyCollection(xy, facecolors=np.clip(0.35 + 0.65 * tint, 0, 1), edgecolors="none"))
+    for k, colour in ZONE_COLOURS.items():
+        sel = classes == k
+        ax.add_collection(LineCollection(segs[sel], colors=colour, linewidths=1.0,
+                                         label=f"{CLASS_NAMES[k]} ({int(sel.sum())})"))
+    if z["crushed_radius_m"] > 0:
+        g = scene_value(out / "scene.toml", "geometry")
+        ax.add_patch(plt.Circle(g["center"], z["crushed_radius_m"], fill=False, ls="--", color="k", lw=0.8))
+    ax.autoscale()
+    ax.set_aspect("equal")
     ax.legend(loc="upper right", fontsize=8)
-    ax.set_title(f"cracks at t = {ftimes[-1] * 1e6:.2f} us")
-    written.append(save(fig, out / "crack-map.png"))
+    ax.set_title(f"zones at t = {frame_times(out)[frame] * 1e6:.2f} us: crushed r = {z['crushed_radius_m'] * 1e3:.2f} mm, "
+                 f"{z['radial_cracks']} radial, {z['circumferential_cracks']} circumferential", fontsize=9)
+    return z
+
+
+def plot_run(out: Path, times=(3.4e-6, 7.3e-6), vmax: float = 200e6) -> list[Path]:
+    """PNG figures of a finished run into OUT: crack-map.png (cracks over the grains, by
+    kind, at the last frame), zone-map.png (the broken edges by zone class, docs/theory.md),
+    von-mises.png (the frames nearest ``times``, 0..vmax),
+    gauges.png (velocity histories and their amplitude spectra) and energy.png."""
+    import h5py
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.collections import PolyCollection
+
+    out = Path(out)
+    written = []
+    xy, _ = grain_tint(out)
+    with h5py.File(out / "fields.h5", "r") as f:
+        frames = sorted(f["frames"])
+        ftimes = frame_times(out)
+        picks = sorted({int(np.argmin(np.abs(ftimes - t))) for t in times})
+        snaps = [(ftimes[k], f[f"frames/{frames[k]}/von_mises"][:],
+                  f[f"frames/{frames[k]}/displacement"][:].reshape(-1, 3, 2)) for k in picks
+                 if "von_mises" in f[f"frames/{frames[k]}"]]
+    for name, draw in (("crack-map.png", draw_crack_map), ("zone-map.png", draw_zone_map)):
+        fig, ax = plt.subplots(figsize=(7, 7), dpi=150)
+        draw(ax, out)
+        written.append(save(fig, out / name))
 
     # Von Mises snapshots on the deformed cells, like the study's Fig. 9.
     if snaps:

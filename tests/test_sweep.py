@@ -1,6 +1,7 @@
 """`pfdem sweep`: cases from a grid and a list, restart without recomputing, failures recorded."""
 
 import csv
+import json
 
 import pytest
 
@@ -39,6 +40,11 @@ def test_presets_of_the_study_load_and_validate():
     sweep = read_sweep("paper-sweep")
     assert [c.scene for c in sweep.cases] == ["paper-homogeneous", "paper-baseline", "paper-gb-25", "paper-gb-20"]
     assert sweep.ranks == 2
+    seeds = read_sweep("granite-gb-seeds")  # three strengths on three microstructures
+    assert sorted((c.overrides["interfaces.grain_boundary.tensile_strength"], c.overrides["seed"]) for c in seeds.cases) == \
+        sorted((t, s) for t in (30e6, 25e6, 20e6) for s in (1, 2, 3))
+    load = read_sweep("granite-load-sweep")
+    assert sorted({c.overrides["explosive.initial_pressure"] for c in load.cases}) == [0.1e9, 0.15e9, 0.3e9]
 
 
 def test_a_grid_expands_to_every_combination_then_the_listed_cases(tmp_path):
@@ -108,7 +114,7 @@ t_end = 1e-6
 
 def test_a_reduced_grain_boundary_sweep_turns_fracture_intergranular(tmp_path):
     """The granite-gb-sweep on a coarse mesh for 10 us: weaker grain boundaries take a
-    larger share of the cracks (0.113 -> 0.16 when measured)."""
+    larger share of the cracks (0.087 -> 0.157 -> 0.188 when measured)."""
     sweep = read_sweep("granite-gb-sweep")
     assert [c.name for c in sweep.cases] == ["gb-30", "gb-25", "gb-20"]
     out = tmp_path / "out"
@@ -121,6 +127,18 @@ def test_a_reduced_grain_boundary_sweep_turns_fracture_intergranular(tmp_path):
     broken = float(table["gb-30"]["fracture.broken.intragranular"])
     assert broken < 0.9 * float(table["gb-30"]["cohesive_edges.intragranular"])  # the ring is not shattered
     assert table["gb-20"]["interfaces.grain_boundary.tensile_strength"] == "20000000.0"
+    # Distinct zones: a crushed zone inside the ring, radial cracks running out of it.
+    zones = json.loads((out / "gb-30" / "summary.json").read_text())["zones"]
+    assert 1.6e-3 < zones["crushed_radius_m"] < 9e-3
+    assert zones["radial_cracks"] >= 2 and zones["radial_crack_tip_radius_m"] > zones["crushed_radius_m"]
+    # The zone map of one case redraws exactly the zones its summary counted (pfdem.fracture on
+    # one rank from fields.h5 against the run's own reduction).
+    from pfdem.plot import edge_zone_classes
+
+    assert run_pfdem("plot", str(out / "gb-30")).returncode == 0
+    assert (out / "gb-30" / "zone-map.png").stat().st_size > 10_000
+    _, classes, redrawn = edge_zone_classes(out / "gb-30")
+    assert redrawn == pytest.approx(zones, rel=1e-12)
     # The sweep's figures.
     r = run_pfdem("plot", str(out))
     assert r.returncode == 0, r.stderr
