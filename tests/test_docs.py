@@ -14,5 +14,11 @@ def test_every_scene_key_is_documented():
 
 
 def test_documented_figures_exist():
-    for name in ("paper-baseline-grains.png", "paper-baseline-mesh.png"):
-        assert (DOCS / "figures" / name).stat().st_size > 10_000
+    """Every image a page of docs/ or the README shows is in the repository."""
+    import re
+
+    pages = [*DOCS.glob("*.md"), DOCS.parent / "README.md"]
+    shown = [(page, link) for page in pages for link in re.findall(r"!\[[^\]]*\]\(([^)]+)\)", page.read_text())]
+    assert len(shown) >= 10
+    missing = [f"{page.name}: {link}" for page, link in shown if not (page.parent / link).is_file()]
+    assert not missing, missing
