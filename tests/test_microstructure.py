@@ -45,3 +45,23 @@ def test_same_seed_same_grains_other_seed_other_grains():
 def test_homogeneous_is_one_grain():
     t = make_microstructure(load_scene("paper-homogeneous"))
     assert len(t.grains) == 1
+
+
+def test_grains_folded_over_a_neighbour_by_the_circle_repair_still_tile_the_specimen():
+    """A case found by tests/test_random_scenes.py: moving tessellation vertices off the circles
+    folded one grain over its neighbour (both polygons valid), so the cut grains covered more
+    than the specimen. Each grain now keeps only what the grains before it do not cover."""
+    from shapely.ops import unary_union
+
+    from pfdem.microstructure.specimen import cut
+
+    scene = load_scene("paper-baseline", [
+        "geometry.outer_radius=0.00709717250495258", "geometry.inner_radius=0.0016394756169413357",
+        "geometry.h_inner=0.0006829926385495905", "geometry.h_outer=0.0010706816796612127", "seed=948",
+        "minerals.0.grain_size=0.0026022096543298805", "minerals.1.grain_size=0.0035332542270604026"])
+    tess = make_microstructure(scene)
+    pieces = cut(tess.vertices, tess.grains, scene.geometry)
+    total = sum(p.shape.area for p in pieces)
+    assert unary_union([p.shape for p in pieces]).area == pytest.approx(total, rel=1e-12)  # no overlap
+    ring = np.pi * (scene.geometry.outer_radius ** 2 - scene.geometry.inner_radius ** 2)
+    assert total == pytest.approx(ring, rel=1e-2)  # the polygonal ring

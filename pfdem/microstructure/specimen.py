@@ -246,17 +246,25 @@ def cut(vertices: np.ndarray, grains: list[np.ndarray], geometry) -> list[Piece]
     a, b = tessellation_segments(vertices, grains)
     crossings = [c.crossings(a, b) for c in circles]
     specimen = specimen_shape(geometry, circles, crossings)
-    pieces = []
+    parts = {}
     for gi, g in enumerate(grains):
         if len(g) < 3:
             continue
         grain = Polygon(vertices[g])
         if not grain.is_valid:  # a repair folded a short side: take the polygon's valid area
             grain = grain.buffer(0)
-        part = grain.intersection(specimen)
-        for poly in getattr(part, "geoms", [part]):
-            if isinstance(poly, Polygon) and poly.area > 0:
-                pieces.append(Piece(gi, poly))
+        parts[gi] = grain.intersection(specimen)
+    if sum(p.area for p in parts.values()) > (1 + 1e-9) * specimen.area:
+        # Grains overlap: moving vertices off the circles (or a repair) folded a grain over its
+        # neighbour. Each grain then keeps only what the grains before it do not cover, so that
+        # no point of the specimen belongs to two grains. (Only then: other meshes stay as they were.)
+        claimed = Polygon()
+        for gi, part in parts.items():
+            if part.intersection(claimed).area > 0:
+                parts[gi] = part.difference(claimed)
+            claimed = claimed.union(parts[gi])
+    pieces = [Piece(gi, poly) for gi, part in parts.items() for poly in getattr(part, "geoms", [part])
+              if isinstance(poly, Polygon) and poly.area > 0]
     h_min = geometry.h_inner
     pieces = merge_slivers(pieces, (SLIVER_FRACTION * h_min) ** 2)
     total = sum(p.shape.area for p in pieces)
