@@ -3,7 +3,7 @@
     ./run python docs/make_verification.py
 
 1. the elastic ring (homogeneous, model "none", smooth sin^2 pulse) at h = 0.5, 0.25,
-   0.125 mm against the converged 1D axisymmetric reference (tests/axisymmetric.py):
+   0.125 mm against the converged 1D axisymmetric reference (pfdem/bench/axisymmetric.py):
    radial velocity at 3, 5, 7 mm, and the relative L2 error against h;
 2. the energy partition of the paper baseline over 32 us.
 """
@@ -22,7 +22,7 @@ import numpy as np
 
 here = Path(__file__).resolve().parent
 sys.path.insert(0, str(here.parent / "tests"))
-from axisymmetric import radial_velocity  # noqa: E402
+from pfdem.bench.axisymmetric import radial_velocity  # noqa: E402
 from test_elastic_ring import GAUGES, T_END, ring_scene  # noqa: E402
 
 from pfdem.laws.loads import TableLoad  # noqa: E402

@@ -56,6 +56,21 @@ def parser() -> argparse.ArgumentParser:
     plot.add_argument("--times", default="3.4e-6,7.3e-6", metavar="T1,T2",
                       help="s, the times of the von Mises snapshots (the nearest frames)")
     plot.add_argument("-q", "--quiet", action="store_true", help="print only errors")
+    bench = sub.add_parser("bench", help="benchmarks (measurements, not tests): accuracy, stability")
+    bench_sub = bench.add_subparsers(dest="benchmark", metavar="BENCHMARK", parser_class=Parser, required=True)
+    acc = bench_sub.add_parser("accuracy", help="run time against error: the elastic ring, the penalty, fracture observables")
+    acc.add_argument("-o", "--output", required=True, metavar="OUT", help="output folder")
+    acc.add_argument("--families", default="ring,penalty,fracture", help="comma-separated: ring, penalty, fracture")
+    acc.add_argument("--sizes", default="1e-3,0.5e-3,0.25e-3,0.125e-3", help="m, the ring's mesh sizes")
+    acc.add_argument("--factors", default="1,3,10,20,30,100,300,1000", help="the penalty family's stiffness factors")
+    acc.add_argument("--seeds", default="1,2,3,4,5", help="the fracture family's microstructure seeds")
+    acc.add_argument("-q", "--quiet", action="store_true", help="print only errors")
+    stab = bench_sub.add_parser("stability", help="stress test: cfl, penalty stiffness, pressure, bad triangles, long runs")
+    stab.add_argument("-o", "--output", required=True, metavar="OUT", help="output folder")
+    stab.add_argument("--families", default="cfl,stiffness,pressure,mesh,long",
+                      help="comma-separated: cfl, stiffness, pressure, mesh, long")
+    stab.add_argument("--long-end", default="1e-3", help="s, the length of the long run")
+    stab.add_argument("-q", "--quiet", action="store_true", help="print only errors")
     return p
 
 
@@ -248,7 +263,45 @@ def cmd_plot(args, petsc_args) -> int:
     return 0
 
 
-COMMANDS = {"scene": cmd_scene, "mesh": cmd_mesh, "run": cmd_run, "sweep": cmd_sweep, "plot": cmd_plot}
+def number_list(option: str, text: str, kind=float) -> list:
+    """A comma-separated list of numbers from the command line, or one clear error naming the option."""
+    try:
+        values = [kind(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        values = []
+    if not values or any(v <= 0 for v in values):
+        raise SceneError(f"--{option} = '{text}': expected a comma-separated list of positive numbers")
+    return values
+
+
+def cmd_bench(args, petsc_args) -> int:
+    say = (lambda *a: None) if args.quiet else print
+    if args.benchmark == "accuracy":
+        from pfdem.bench import accuracy
+
+        families = choices("families", args.families, ("ring", "penalty", "fracture"))
+        accuracy.run(Path(args.output), families, number_list("sizes", args.sizes), number_list("factors", args.factors),
+                     number_list("seeds", args.seeds, int), say)
+        say(f"  wrote {Path(args.output) / 'work_precision.csv'}")
+    elif args.benchmark == "stability":
+        from pfdem.bench import stability
+
+        families = choices("families", args.families, ("cfl", "stiffness", "pressure", "mesh", "long"))
+        stability.run(Path(args.output), families, number_list("long-end", args.long_end)[0], say)
+        say(f"  wrote {Path(args.output) / 'stability.csv'}")
+    return 0
+
+
+def choices(option: str, text: str, allowed: tuple) -> list[str]:
+    """A comma-separated selection from ``allowed``, or one clear error naming the option."""
+    picked = [f.strip() for f in text.split(",") if f.strip()]
+    if not picked or any(f not in allowed for f in picked):
+        raise SceneError(f"--{option} = '{text}': expected a comma-separated list of {', '.join(allowed)}")
+    return picked
+
+
+COMMANDS = {"scene": cmd_scene, "mesh": cmd_mesh, "run": cmd_run, "sweep": cmd_sweep, "plot": cmd_plot,
+            "bench": cmd_bench}
 
 if __name__ == "__main__":
     raise SystemExit(main())

@@ -6,7 +6,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from axisymmetric import radial_velocity
+from pfdem.bench.axisymmetric import radial_velocity
 from conftest import run_pfdem
 from pfdem.laws.loads import TableLoad
 from pfdem.scene import load_scene

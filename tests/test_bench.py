@@ -1,0 +1,38 @@
+"""The benchmark commands end to end on their smallest settings (the measurements themselves live in docs/)."""
+
+import csv
+
+from conftest import run_pfdem
+
+
+def rows(path):
+    with open(path) as f:
+        return list(csv.DictReader(f))
+
+
+def test_bench_accuracy_measures_the_ring_converging_at_second_order(tmp_path):
+    r = run_pfdem("bench", "accuracy", "-o", str(tmp_path), "-q", "--families", "ring", "--sizes", "1e-3,0.5e-3")
+    assert r.returncode == 0, r.stderr
+    table = rows(tmp_path / "work_precision.csv")
+    error = {(float(x["h_m"]), x["gauge"], x["metric"]): float(x["value"]) for x in table}
+    for gauge in ("r3", "r5", "r7", "r5d45", "r5d90"):
+        assert error[(0.5e-3, gauge, "v_r")] < error[(1e-3, gauge, "v_r")] / 2.5, gauge  # order > 1.3
+    order = {(x["gauge"], x["metric"]): float(x["order"]) for x in rows(tmp_path / "orders.csv")}
+    assert order[("r5", "v_r")] > 1.7
+    assert all(float(x["stepping_time_s"]) > 0 and int(x["cells"]) > 0 for x in table)
+    assert (tmp_path / "ring-convergence.png").stat().st_size > 10_000
+
+
+def test_bench_stability_long_run_keeps_the_energy(tmp_path):
+    """20 us of the elastic ring after a 2 us pulse: the total energy is constant to 1e-3 of the work."""
+    r = run_pfdem("bench", "stability", "-o", str(tmp_path), "-q", "--families", "long", "--long-end", "20e-6")
+    assert r.returncode == 0, r.stderr
+    (row,) = rows(tmp_path / "stability.csv")
+    assert row["status"] == "stable", row
+    drift = [float(x["energy_error"]) for x in rows(tmp_path / "long_drift.csv") if float(x["t_s"]) >= 2.5e-6]
+    assert max(drift) - min(drift) < 1e-3
+
+
+def test_bench_refuses_an_unknown_family_with_one_line():
+    r = run_pfdem("bench", "stability", "-o", "unused", "--families", "cfl,wobble")
+    assert r.returncode == 2 and "--families = 'cfl,wobble'" in r.stderr and "Traceback" not in r.stderr
