@@ -171,3 +171,18 @@ def test_plot_draws_the_runs_figures_with_its_cracks(runs, tmp_path):
     # Not a run folder: one clear message, exit 2.
     r = run_pfdem("plot", str(tmp_path))
     assert r.returncode == 2 and "is neither a finished run" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_summary_splits_the_time_loop_by_phase(runs):
+    """summary.json "timing": seconds per phase of the loop, which add up to the stepping time
+    (the remainder is "other"), and the peak memory of the largest rank."""
+    for ranks in (1, 2):
+        s = json.loads((runs[ranks] / "summary.json").read_text())
+        timing = s["timing"]
+        assert set(timing) == {"bulk", "cohesive", "contact", "load", "exchange", "drift", "kick", "output", "other"}
+        assert all(v >= 0 for v in timing.values())
+        assert timing["bulk"] > 0 and timing["cohesive"] > 0
+        total = sum(v for k, v in timing.items() if k != "other")
+        # Each phase is the slowest rank's, so on 2 ranks the phases may add up to a little more.
+        assert total <= s["stepping_time_s"] * (1.0 if ranks == 1 else 1.5)
+        assert 50 < s["peak_memory_mb"] < 4000

@@ -4,7 +4,10 @@ from __future__ import annotations
 
 import json
 import os
+import resource
 from pathlib import Path
+
+from mpi4py import MPI
 
 from pfdem import __version__
 
@@ -15,6 +18,10 @@ def write_summary(out: Path, sim, mesh, comm, wall_time: float, stepping_time_s:
     zones = sim.zones()
     cells = comm.allreduce(len(sim.model.owned_cells))
     nodes = comm.allreduce(len(sim.model.advanced))
+    # The time loop's split (s, the slowest rank per phase) and the peak resident memory (MB, the
+    # largest rank): what `pfdem bench speed` reports.
+    timing = {k: comm.allreduce(v, op=MPI.MAX) for k, v in sim.clock.items()}
+    peak_mb = comm.allreduce(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0, op=MPI.MAX)
     if comm.rank != 0:
         return {}
     k, u, c, d, w = sim.last_energies
@@ -42,6 +49,8 @@ def write_summary(out: Path, sim, mesh, comm, wall_time: float, stepping_time_s:
         "gauges": {name: {"ppv_m_s": v} for name, v in sim.ppv.items()},
         "raised_penalty_edges": sim.raised_edges,
         "contact": contact,
+        "timing": {**timing, "other": max(0.0, stepping_time_s - sum(timing.values()))},
+        "peak_memory_mb": peak_mb,
     }
     tmp = out / "summary.json.tmp"
     tmp.write_text(json.dumps(summary, indent=2) + "\n")

@@ -23,6 +23,8 @@ counts each once.
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 
 from pfdem.laws import cohesive as law
@@ -54,6 +56,8 @@ class Model:
     def __init__(self, scene, part):
         g = scene.geometry
         self.scene, self.part = scene, part
+        #: Seconds spent in the force kernels (the speed benchmark's split of a step).
+        self.clock = {"bulk": 0.0, "cohesive": 0.0}
         self.intrinsic = scene.interfaces.model == "intrinsic"
         self.corotational = scene.solver.kinematics == "corotational"
         ncell = len(part.cell_id)
@@ -167,13 +171,18 @@ class Model:
         """Add the bulk and cohesive forces at displacements u to f (compiled kernels); update the
         damage. Returns the energy dissipated by this step's damage growth on owned edges, the
         number of edges that became fully damaged and the number now fully damaged and open."""
+        t0 = time.perf_counter()
         kernels.bulk_forces(u, self.X, self.cell_nodes, self.bulk_cells, self.grad, self.area, self.lam, self.mu,
                             self.corotational, f)
+        t1 = time.perf_counter()
+        self.clock["bulk"] += t1 - t0
         if not self.ncoh:
             return 0.0, 0, 0
-        return kernels.cohesive_forces(u, self.X, self.coh_active, self.nodeA, self.nodeB, self.coh_n, self.coh_t,
-                                       self.corotational, self.weight, self.kn, self.ks, self.tn0, self.ts0, self.gI,
-                                       self.gII, self.damage, self.dn, self.ds, self.owned_point, self.init_mode, f)
+        out = kernels.cohesive_forces(u, self.X, self.coh_active, self.nodeA, self.nodeB, self.coh_n, self.coh_t,
+                                      self.corotational, self.weight, self.kn, self.ks, self.tn0, self.ts0, self.gI,
+                                      self.gII, self.damage, self.dn, self.ds, self.owned_point, self.init_mode, f)
+        self.clock["cohesive"] += time.perf_counter() - t1
+        return out
 
     def newly_full_edges(self, t: float) -> np.ndarray:
         """The active edges that became fully damaged since the last call; their failure time is t."""

@@ -88,6 +88,10 @@ class Simulation:
                  monitor=None):
         self.scene, self.part, self.comm, self.say = scene, part, comm, say
         self.model = Model(scene, part)
+        #: Seconds per phase of the time loop, summed over the steps (summary.json "timing"); the
+        #: force kernels' share is kept by the model.
+        self.clock = self.model.clock
+        self.clock.update({k: 0.0 for k in ("drift", "exchange", "contact", "load", "kick", "output")})
         self.contact = Contact(scene, self.model, part, comm)
         self.exchange = GhostExchange(self.model, comm)
         self.load = make_load(scene.explosive, scene.base_dir)
@@ -169,13 +173,15 @@ class Simulation:
         """Internal (bulk + cohesive + contact) and external (borehole pressure, body force)
         nodal forces at time t, the pressure, and the energy dissipated by the damage growth
         and the friction they caused. Releases the edges that broke open to contact."""
-        m, contact = self.model, self.contact
+        m, contact, clock = self.model, self.contact, self.clock
         f_int = np.zeros((m.nnodes, 2))
         dissipated, became_full, released = m.internal_forces(u, f_int)
         if contact.on:
+            t0 = time.perf_counter()
             if contact.friction > 0:  # the last step's displacement of every local node (ghosts too)
                 np.subtract(u, self.u_prev, out=self.slip)
             self.w_friction += contact.forces(u, self.slip, self.dt, f_int)
+            clock["contact"] += time.perf_counter() - t0
         full = m.newly_full_edges(t) if became_full else ()
         if contact.enabled:
             if len(full):
@@ -184,11 +190,13 @@ class Simulation:
                 contact.released(m.release_edges())
             if not contact.on:
                 contact.switch_on(len(full))
+        t0 = time.perf_counter()
         p = self.load(t, volume_ratio)
         f_ext = np.zeros((m.nnodes, 2))
         m.pressure_forces(u, p, f_ext)
         if self.body_force is not None:
             f_ext += self.body_force
+        clock["load"] += time.perf_counter() - t0
         return f_int, f_ext, p, dissipated
 
     def hole_area(self, u) -> float:
@@ -245,17 +253,28 @@ class Simulation:
             v_now = np.zeros_like(u)
             contact = self.contact
             friction = contact.enabled and contact.friction > 0
+            clock = self.clock
             for n in range(nsteps):
                 t = (n + 1) * dt
+                t0 = time.perf_counter()
                 if friction:
                     self.u_prev[:] = u
                 kernels.drift(adv, u, v_half, du, dt)
+                t1 = time.perf_counter()
                 self.exchange.refresh(u)
+                t2 = time.perf_counter()
                 if contact.on:
                     contact.update(u)
+                t3 = time.perf_counter()
                 ratio = self.volume_ratio(u)
+                t4 = time.perf_counter()
+                clock["drift"] += t1 - t0
+                clock["exchange"] += t2 - t1
+                clock["contact"] += t3 - t2
+                clock["load"] += t4 - t3
                 f_ext_old = f_ext
                 f_int, f_ext, p, dissipated = self.forces(u, t, ratio)
+                t0 = time.perf_counter()
                 w_coh += dissipated
                 if self.beta > 0:
                     # Damping at the half-step velocity; its work on du is dissipated.
@@ -264,6 +283,7 @@ class Simulation:
                     w_visc -= float(np.sum(f_visc[adv] * du[adv]))
                     f_int += f_visc
                 w_ext += kernels.kick(adv, f_int, f_ext, f_ext_old, du, inv_mass, v_half, v_now, dt)
+                t1 = time.perf_counter()
                 last = n == nsteps - 1
                 if t >= next_hist - 1e-12 * dt or hevery == 0 or last:
                     next_hist = next_time(t, hevery, dt)
@@ -274,6 +294,8 @@ class Simulation:
                     next_frame = next_time(t, every, dt)
                     self._frame(writer, t, u, v_now)
                 now = time.perf_counter()
+                clock["kick"] += t1 - t0
+                clock["output"] += now - t1
                 if now - last_report > 2.0:
                     rate = (n + 1) / (now - t_start)
                     self.say(f"  t = {t * 1e6:8.3f} us ({100 * (n + 1) / nsteps:5.1f} %), {rate:8.0f} steps/s, "
