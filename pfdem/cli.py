@@ -56,7 +56,7 @@ def parser() -> argparse.ArgumentParser:
     plot.add_argument("--times", default="3.4e-6,7.3e-6", metavar="T1,T2",
                       help="s, the times of the von Mises snapshots (the nearest frames)")
     plot.add_argument("-q", "--quiet", action="store_true", help="print only errors")
-    bench = sub.add_parser("bench", help="benchmarks (measurements, not tests): accuracy, stability")
+    bench = sub.add_parser("bench", help="benchmarks (measurements, not tests): accuracy, stability, speed")
     bench_sub = bench.add_subparsers(dest="benchmark", metavar="BENCHMARK", parser_class=Parser, required=True)
     acc = bench_sub.add_parser("accuracy", help="run time against error: the elastic ring, the penalty, fracture observables")
     acc.add_argument("-o", "--output", required=True, metavar="OUT", help="output folder")
@@ -71,6 +71,12 @@ def parser() -> argparse.ArgumentParser:
                       help="comma-separated: cfl, stiffness, pressure, mesh, long")
     stab.add_argument("--long-end", default="1e-3", help="s, the length of the long run")
     stab.add_argument("-q", "--quiet", action="store_true", help="print only errors")
+    speed = bench_sub.add_parser("speed", help="time-loop throughput by phase, memory, the roofline (medians)")
+    speed.add_argument("-o", "--output", required=True, metavar="OUT", help="output folder")
+    speed.add_argument("--cases", default="paper,200k", help="comma-separated: paper, paper-nocontact, 200k")
+    speed.add_argument("--ranks", default="1,2", help="comma-separated rank counts")
+    speed.add_argument("--repeat", default="3", help="runs per case and rank count (the median is reported)")
+    speed.add_argument("-q", "--quiet", action="store_true", help="print only errors")
     return p
 
 
@@ -289,6 +295,14 @@ def cmd_bench(args, petsc_args) -> int:
         families = choices("families", args.families, ("cfl", "stiffness", "pressure", "mesh", "long"))
         stability.run(Path(args.output), families, number_list("long-end", args.long_end)[0], say)
         say(f"  wrote {Path(args.output) / 'stability.csv'}")
+    elif args.benchmark == "speed":
+        from pfdem.bench import speed
+        from pfdem.bench.solver import CASES
+
+        cases = choices("cases", args.cases, tuple(CASES))
+        speed.run(Path(args.output), cases, number_list("ranks", args.ranks, int),
+                  number_list("repeat", args.repeat, int)[0], say)
+        say(f"  wrote {Path(args.output) / 'speed_summary.csv'}")
     return 0
 
 

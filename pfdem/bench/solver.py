@@ -43,7 +43,9 @@ def run_once(case: str, ranks: int) -> dict:
             raise SystemExit(r.stderr)
         s = json.loads((Path(out) / "summary.json").read_text())
     return dict(case=case, ranks=ranks, cells=s["cells"], steps=s["steps"], stepping=s["stepping_time_s"],
-                rate=s["cell_steps_per_s"], wall=wall, search=s["contact"]["search_time_s"])
+                rate=s["cell_steps_per_s"], wall=wall, search=s["contact"]["search_time_s"],
+                nodes=s["nodes"], edges=sum(s["cohesive_edges"].values()), timing=s.get("timing", {}),
+                peak_memory_mb=s.get("peak_memory_mb", 0.0))
 
 
 def main() -> None:

@@ -1,0 +1,113 @@
+"""Throughput of the time loop, split by phase, with memory and the roofline.
+
+    ./run pfdem bench speed -o OUT [--cases paper,200k] [--ranks 1,2] [--repeat 3]
+
+Cases (pfdem.bench.solver.CASES): ``paper``, the paper baseline to 32 us (wall time includes
+meshing); ``paper-nocontact``; ``200k``, the ring at h = 0.06 mm (about 200,000 cells, intrinsic
+cohesive edges everywhere) for 0.2 us. Each case and rank count runs ``--repeat`` times; the
+table gives medians.
+
+Per row: cells, steps, the median stepping time and cell-steps per second (per core: divided
+by the ranks), the wall time, the median seconds per phase of the loop (bulk and cohesive force
+kernels, contact search and forces, load with the borehole-area reduction, ghost exchange, drift,
+kick, output; from summary.json "timing", the slowest rank per phase), and the peak resident
+memory of the largest rank.
+
+The roofline: the bytes a step must stream per cell (BYTES below: each kernel's reads and writes
+of its per-cell, per-edge and per-node arrays), over the memory bandwidth measured here with a
+numpy copy-add of 160 MB (three streams), is the throughput a memory-bound loop cannot exceed.
+Memory per cell is the slope of peak memory between the smallest and the largest case.
+
+Writes OUT/speed.csv (every run), OUT/speed_summary.csv (medians) and OUT/roofline.json.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import statistics
+import time
+from pathlib import Path
+
+import numpy as np
+
+from pfdem.bench.solver import run_once
+
+PHASES = ("bulk", "cohesive", "contact", "load", "exchange", "drift", "kick", "output", "other")
+
+#: Bytes streamed per step (float64 = 8, int64 = 8; read + write counted twice), by entity:
+#: a bulk cell reads its 3 node ids, 6 gradient terms, area, lambda, mu, the 3 nodes' u and X
+#: and reads + writes their forces; a cohesive edge reads 4 node ids, its frame (n, t), per
+#: point (2) weight, K_n, K_s, t_n0, t_s0, G_I, G_II, reads + writes damage and separations,
+#: the 4 nodes' u and X and reads + writes their forces; a node is zeroed in f_int and f_ext,
+#: drifts (u, v_half, du) and kicks (f_int, f_ext, f_ext_old, 1/m, v_half, v_now).
+BYTES = {
+    "cell": 3 * 8 + 6 * 8 + 3 * 8 + 3 * 2 * 8 * 2 + 3 * 2 * 8 * 2,
+    "edge": 4 * 8 + 4 * 8 + 2 * (7 * 8 + 3 * 8 * 2 + 2) + 4 * 2 * 8 * 2 + 4 * 2 * 8 * 2,
+    "node": 2 * 2 * 8 + (2 * 8 * 2) * 2 + 2 * 8 + 3 * 2 * 8 + 8 + 2 * 8 * 2 + 2 * 8,
+}
+
+
+def bandwidth(n: int = 10_000_000, repeat: int = 10) -> float:
+    """Sustained memory bandwidth of one core, B/s: the best of ``repeat`` c = a + b over n doubles."""
+    a, b, c = np.ones(n), np.ones(n), np.empty(n)
+    best = np.inf
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        np.add(a, b, out=c)
+        best = min(best, time.perf_counter() - t0)
+    return 3 * 8 * n / best
+
+
+def bytes_per_cell_step(cells: int, edges: int, nodes: int) -> float:
+    return (cells * BYTES["cell"] + edges * BYTES["edge"] + nodes * BYTES["node"]) / cells
+
+
+def run(out: Path, cases, ranks_list, repeat: int = 3, say=print) -> list[dict]:
+    out.mkdir(parents=True, exist_ok=True)
+    runs, summary = [], []
+    bw = bandwidth()
+    say(f"  memory bandwidth (one core, numpy c = a + b): {bw / 1e9:.1f} GB/s")
+    for case in cases:
+        for ranks in ranks_list:
+            rows = []
+            for k in range(repeat):
+                r = run_once(case, ranks)
+                r["repeat"] = k
+                rows.append(r)
+                runs.append(r)
+            med = lambda key: statistics.median(x[key] for x in rows)
+            row = {"case": case, "ranks": ranks, "runs": repeat, "cells": rows[0]["cells"], "steps": rows[0]["steps"],
+                   "stepping_s": med("stepping"), "wall_s": med("wall"),
+                   "cell_steps_per_s": rows[0]["cells"] * rows[0]["steps"] / med("stepping"),
+                   "peak_memory_mb": med("peak_memory_mb")}
+            row["cell_steps_per_s_per_core"] = row["cell_steps_per_s"] / ranks
+            for phase in PHASES:
+                row[f"{phase}_s"] = statistics.median(x["timing"].get(phase, 0.0) for x in rows)
+            b = bytes_per_cell_step(rows[0]["cells"], rows[0]["edges"], rows[0]["nodes"])
+            row["bytes_per_cell_step"] = b
+            row["roofline_cell_steps_per_s_per_core"] = bw / b
+            row["fraction_of_roofline"] = row["cell_steps_per_s_per_core"] / row["roofline_cell_steps_per_s_per_core"]
+            summary.append(row)
+            say(f"  {case} on {ranks}: {row['stepping_s']:.2f} s stepping, {row['wall_s']:.2f} s wall, "
+                f"{row['cell_steps_per_s_per_core']:.3g} cell-steps/s per core "
+                f"({100 * row['fraction_of_roofline']:.0f} % of the roofline), {row['peak_memory_mb']:.0f} MB; "
+                + ", ".join(f"{p} {row[p + '_s']:.2f}" for p in PHASES))
+    for r in summary:
+        base = next((x for x in summary if x["case"] == r["case"] and x["ranks"] == 1), None)
+        r["speedup_over_1_rank"] = base["stepping_s"] / r["stepping_s"] if base else ""
+    serial = sorted((r for r in summary if r["ranks"] == 1), key=lambda r: r["cells"])
+    memory = {}
+    if len(serial) >= 2 and serial[-1]["cells"] > serial[0]["cells"]:
+        memory["kb_per_cell"] = ((serial[-1]["peak_memory_mb"] - serial[0]["peak_memory_mb"]) * 1024
+                                 / (serial[-1]["cells"] - serial[0]["cells"]))
+    (out / "roofline.json").write_text(json.dumps({"bandwidth_B_per_s": bw, "bytes": BYTES, **memory}, indent=1) + "\n")
+    for path, rows in ((out / "speed.csv", [{k: v for k, v in r.items() if k != "timing"} for r in runs]),
+                       (out / "speed_summary.csv", summary)):
+        with open(path, "w", newline="") as f:
+            w = csv.DictWriter(f, fieldnames=list(dict.fromkeys(k for r in rows for k in r)))
+            w.writeheader()
+            w.writerows(rows)
+    if memory:
+        say(f"  memory: {memory['kb_per_cell']:.2f} KB per cell above the smallest case")
+    return summary
