@@ -9,7 +9,7 @@ table gives medians.
 
 Per row: cells, steps, the median stepping time and cell-steps per second (per core: divided
 by the ranks), the wall time, the median seconds per phase of the loop (bulk and cohesive force
-kernels, contact search and forces, load with the borehole-area reduction, ghost exchange, drift,
+kernels, contact search (masks, staleness check, rebuilds) and contact forces, load with the borehole-area reduction, ghost exchange, drift,
 kick, output; from summary.json "timing", the slowest rank per phase), and the peak resident
 memory of the largest rank.
 
@@ -33,7 +33,7 @@ import numpy as np
 
 from pfdem.bench.solver import run_once
 
-PHASES = ("bulk", "cohesive", "contact", "load", "exchange", "drift", "kick", "output", "other")
+PHASES = ("bulk", "cohesive", "search", "contact", "load", "exchange", "drift", "kick", "output", "other")
 
 #: Bytes streamed per step (float64 = 8, int64 = 8; read + write counted twice), by entity:
 #: a bulk cell reads its 3 node ids, 6 gradient terms, area, lambda, mu, the 3 nodes' u and X

@@ -91,7 +91,7 @@ class Simulation:
         #: Seconds per phase of the time loop, summed over the steps (summary.json "timing"); the
         #: force kernels' share is kept by the model.
         self.clock = self.model.clock
-        self.clock.update({k: 0.0 for k in ("drift", "exchange", "contact", "load", "kick", "output")})
+        self.clock.update({k: 0.0 for k in ("drift", "exchange", "search", "contact", "load", "kick", "output")})
         self.contact = Contact(scene, self.model, part, comm)
         self.exchange = GhostExchange(self.model, comm)
         self.load = make_load(scene.explosive, scene.base_dir)
@@ -270,7 +270,7 @@ class Simulation:
                 t4 = time.perf_counter()
                 clock["drift"] += t1 - t0
                 clock["exchange"] += t2 - t1
-                clock["contact"] += t3 - t2
+                clock["search"] += t3 - t2
                 clock["load"] += t4 - t3
                 f_ext_old = f_ext
                 f_int, f_ext, p, dissipated = self.forces(u, t, ratio)
