@@ -66,7 +66,8 @@ class FieldWriter:
                             {n: (v.shape[1:] if v.ndim > 1 else ()) for n, v in edge_fields.items()}))
         if self.comm.rank == 0:
             self._write_xdmf()
-        self.comm.Barrier()
+        if self.comm.size > 1:  # no MPI call in a serial time loop
+            self.comm.Barrier()
 
     def close(self) -> None:
         self.f.close()

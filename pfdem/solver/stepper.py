@@ -162,6 +162,8 @@ class Simulation:
             srr = s[0] * c * c + s[1] * sn * sn + 2 * s[2] * sn * c
             stt = s[0] * sn * sn + s[1] * c * c - 2 * s[2] * sn * c
             rows.append((gauge.name, gauge.position[0], gauge.position[1], *uu, *vv, *s, srr, stt))
+        if self.comm.size == 1:  # no MPI call in a serial time loop
+            return rows
         rows = self.comm.gather(rows, root=0)
         if self.comm.rank != 0:
             return []
