@@ -217,7 +217,8 @@ def cmd_run(args, petsc_args) -> int:
     sim = Simulation(scene, part, comm, say)
     say(f"pfdem {__version__}: scene '{scene.name}' on {comm.size} rank(s): "
         f"{comm.allreduce(len(sim.model.owned_cells))} cells, dt = {sim.dt:.4g} s "
-        f"(stable estimate {sim.dt_stable:.4g} s, cfl {scene.solver.cfl}), {sim.nsteps} steps to {scene.t_end:.4g} s")
+        f"(stable estimate {sim.dt_stable:.4g} s, cfl {scene.solver.cfl}), {sim.nsteps} steps to {scene.t_end:.4g} s"
+        + (" at the first step (adaptive: re-estimated as the stiffness changes)" if sim.adaptive else ""))
     if sim.raised_edges:
         say(f"  {sim.raised_edges} cohesive edges use a penalty raised to K = t0^2 / G_min so that softening is possible")
     timing = sim.run(out)

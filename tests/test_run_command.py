@@ -187,3 +187,37 @@ def test_summary_splits_the_time_loop_by_phase(runs):
         # Each phase is the slowest rank's, so on 2 ranks the phases may add up to a little more.
         assert total <= s["stepping_time_s"] * (1.0 if ranks == 1 else 1.5)
         assert 50 < s["peak_memory_mb"] < 4000
+
+
+def test_an_adaptive_step_grows_as_the_ring_breaks_keeps_the_balance_and_the_ranks_identical(tmp_path):
+    """solver.time_step = "adaptive" on the paper baseline for 6 us: the step starts without
+    contact's springs, shrinks when contact starts, grows as broken edges leave the cohesive
+    kernel; fewer steps than the fixed step, the energy balance closed, 2 ranks = 1 rank."""
+    runs = {}
+    for ranks in (1, 2):
+        runs[ranks] = tmp_path / f"r{ranks}"
+        r = run_pfdem("run", "paper-baseline", "-o", str(runs[ranks]), "-q", "--set", "t_end=6e-6",
+                      "--set", "output.every=0", "--set", "solver.time_step='adaptive'", ranks=ranks)
+        assert r.returncode == 0, r.stderr
+    assert (runs[1] / "gauges.csv").read_bytes() == (runs[2] / "gauges.csv").read_bytes()
+    s = json.loads((runs[1] / "summary.json").read_text())
+    step = s["time_step"]
+    assert step["mode"] == "adaptive" and step["changes"] >= 3  # down when contact starts, then up
+    assert step["dt_max"] > 1.2 * step["dt_min"]
+    # Once contact is on, the smallest step is the fixed step (contact's springs from the start).
+    assert s["steps"] < 0.97 * s["t_end"] / step["dt_min"]
+    e = np.genfromtxt(runs[1] / "energy.csv", delimiter=",", names=True)
+    late = e["external_work"] > 0.01 * e["external_work"].max()
+    assert np.abs(e["balance_error"][late]).max() < 0.01
+
+
+def test_an_adaptive_step_on_a_scene_whose_stiffness_never_changes_is_the_fixed_step(tmp_path):
+    """The elastic ring: every re-estimate finds the same step, so the run is the fixed one, bit for bit."""
+    out = {}
+    for mode in ("fixed", "adaptive"):
+        out[mode] = tmp_path / mode
+        r = run_pfdem("run", "paper-baseline", "-o", str(out[mode]), "-q", "--set", "interfaces.model='none'",
+                      "--set", "microstructure.kind='homogeneous'", "--set", "t_end=3e-6", "--set", "output.every=0",
+                      "--set", f"solver.time_step='{mode}'")
+        assert r.returncode == 0, r.stderr
+    assert (out["fixed"] / "gauges.csv").read_bytes() == (out["adaptive"] / "gauges.csv").read_bytes()

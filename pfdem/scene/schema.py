@@ -140,6 +140,8 @@ class Solver:
     damping: float = key(0.0, nonnegative(), "viscous damping ratio at the highest frequency")
     kinematics: str = key("corotational", one_of("corotational", "small_strain"),
                           "bulk kinematics of the triangles (and frame of the cohesive edges)")
+    time_step: str = key("fixed", one_of("fixed", "adaptive"),
+                         "fixed: one step from the start; adaptive: re-estimated as edges break and contact starts")
 
 
 @dataclass

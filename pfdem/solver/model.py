@@ -314,14 +314,17 @@ class Model:
         rs = cst_stiffness_row_sums(self.grad[cells], self.area[cells], self.lam[cells], self.mu[cells])
         np.add.at(rows, self.cell_nodes[cells].ravel(), rs.reshape(-1, 2))
         if self.ncoh:
-            # Spring k = w (K_n n n^T + K_s t t^T) between the A and B nodes: row sum 2 |k| per row.
-            n = np.repeat(self.coh_n, 2, axis=0)
-            t = np.repeat(self.coh_t, 2, axis=0)
-            k = self.weight[:, None, None] * (self.kn[:, None, None] * n[:, :, None] * n[:, None, :]
-                                              + self.ks[:, None, None] * t[:, :, None] * t[:, None, :])
+            # Spring k = w (K_n n n^T + K_s t t^T) between the A and B nodes: row sum 2 |k| per row;
+            # edges released to contact no longer count.
+            e = self.coh_active
+            pts = np.stack([2 * e, 2 * e + 1], axis=1).ravel()
+            n = np.repeat(self.coh_n[e], 2, axis=0)
+            t = np.repeat(self.coh_t[e], 2, axis=0)
+            k = self.weight[pts, None, None] * (self.kn[pts, None, None] * n[:, :, None] * n[:, None, :]
+                                                + self.ks[pts, None, None] * t[:, :, None] * t[:, None, :])
             rs = 2 * np.abs(k).sum(2)
-            np.add.at(rows, self.nodeA.ravel(), rs)
-            np.add.at(rows, self.nodeB.ravel(), rs)
+            np.add.at(rows, self.nodeA[e].ravel(), rs)
+            np.add.at(rows, self.nodeB[e].ravel(), rs)
         adv = self.advanced
         if len(adv) == 0:
             return 0.0

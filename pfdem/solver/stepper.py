@@ -65,6 +65,8 @@ BALANCE_FROM_STEP = 3
 WARMUP_STEPS = 20
 #: Steps between stability checks when no history row is due.
 CHECK_EVERY = 200
+#: Steps between re-estimates of an adaptive step (and at the step contact starts).
+RESTEP_EVERY = 100
 
 
 def next_time(t: float, every: float, dt: float) -> float:
@@ -102,7 +104,10 @@ class Simulation:
             adv = self.model.advanced
             self.body_force = np.zeros((self.model.nnodes, 2))
             self.body_force[adv] = self.model.mass[adv, None] * body_acceleration(*self.model.node_places(adv))
-        rows = self.contact.stiffness_rows() if self.contact.enabled else None
+        self.adaptive = scene.solver.time_step == "adaptive"
+        # A fixed step counts contact's springs from the start; an adaptive one once contact is on.
+        counts_contact = self.contact.enabled and (self.contact.on or not self.adaptive)
+        rows = self.contact.stiffness_rows() if counts_contact else None
         omega2 = comm.allreduce(self.model.stiffness_bound(rows), op=MPI.MAX)
         self.omega_max = math.sqrt(omega2)
         xi = scene.solver.damping
@@ -113,6 +118,8 @@ class Simulation:
         self.dt = scene.solver.cfl * self.dt_stable
         self.nsteps = max(1, int(math.ceil(scene.t_end / self.dt - 1e-9)))
         self.dt = scene.t_end / self.nsteps
+        self.dt_range = [self.dt, self.dt]  # smallest and largest step taken
+        self.step_changes = 0
         kernels.warm_up()
         self._setup_gauges()
         raised = comm.allreduce(int(self.model.coh_raised[self.model.coh_owned].sum()) if self.model.ncoh else 0)
@@ -214,6 +221,31 @@ class Simulation:
             return 1.0
         return self.hole_area(u) / self.area0
 
+    def stable_step(self) -> float:
+        """The stable step now (collective): 2 / omega_max (sqrt(1 + xi^2) - xi) with omega_max^2 the
+        Gershgorin bound of the bulk, the cohesive edges still in the kernel and, once contact is
+        on, its springs; xi = beta omega_max / 2 is the damping ratio of the fixed beta at omega_max."""
+        rows = self.contact.stiffness_rows() if self.contact.on else None
+        omega = math.sqrt(self.comm.allreduce(self.model.stiffness_bound(rows), op=MPI.MAX))
+        xi = 0.5 * self.beta * omega
+        return 2.0 / omega * (math.sqrt(1.0 + xi * xi) - xi)
+
+    def _restep(self, t: float, adv, v_half, v_now):
+        """Adaptive step: the step that keeps cfl of the stable step now, rounded so that whole steps
+        end at t_end. The half-step velocity is rescaled to the new step, v_{n+1/2} = v_n + dt' a_n / 2.
+        Returns (dt, steps left) or None when the step stays."""
+        remaining = self.scene.t_end - t
+        new = self.scene.solver.cfl * self.stable_step()
+        steps = max(1, int(math.ceil(remaining / new - 1e-9)))
+        new = remaining / steps
+        if abs(new - self.dt) <= 0.01 * self.dt:  # not worth a change
+            return None
+        v_half[adv] = v_now[adv] + (new / self.dt) * (v_half[adv] - v_now[adv])
+        self.dt = new
+        self.dt_range = [min(self.dt_range[0], new), max(self.dt_range[1], new)]
+        self.step_changes += 1
+        return new, steps
+
     # ------------------------------------------------------------------- run
     def run(self, out: Path) -> dict:
         scene, m = self.scene, self.model
@@ -256,8 +288,12 @@ class Simulation:
             contact = self.contact
             friction = contact.enabled and contact.friction > 0
             clock = self.clock
-            for n in range(nsteps):
-                t = (n + 1) * dt
+            # The steps come in segments of equal dt (one with a fixed step): t = t_seg + (k + 1) dt.
+            t_seg, n_seg, seg_steps = 0.0, 0, nsteps
+            n = 0
+            while True:
+                t = t_seg + (n - n_seg + 1) * dt
+                was_on = contact.on
                 t0 = time.perf_counter()
                 if friction:
                     self.u_prev[:] = u
@@ -286,7 +322,7 @@ class Simulation:
                     f_int += f_visc
                 w_ext += kernels.kick(adv, f_int, f_ext, f_ext_old, du, inv_mass, v_half, v_now, dt)
                 t1 = time.perf_counter()
-                last = n == nsteps - 1
+                last = n - n_seg == seg_steps - 1
                 if t >= next_hist - 1e-12 * dt or hevery == 0 or last:
                     next_hist = next_time(t, hevery, dt)
                     self._history(hist, t, n + 1, u, v_now, w_ext, w_coh + w_visc, ratio, p)
@@ -300,9 +336,18 @@ class Simulation:
                 clock["output"] += now - t1
                 if now - last_report > 2.0:
                     rate = (n + 1) / (now - t_start)
-                    self.say(f"  t = {t * 1e6:8.3f} us ({100 * (n + 1) / nsteps:5.1f} %), {rate:8.0f} steps/s, "
-                             f"ETA {(nsteps - n - 1) / rate:6.1f} s")
+                    left = seg_steps - (n - n_seg) - 1
+                    self.say(f"  t = {t * 1e6:8.3f} us ({100 * t / scene.t_end:5.1f} %), {rate:8.0f} steps/s, "
+                             f"ETA {left / rate:6.1f} s")
                     last_report = now
+                n += 1
+                if last:
+                    break
+                if self.adaptive and (contact.on != was_on or n % RESTEP_EVERY == 0):
+                    changed = self._restep(t, adv, v_half, v_now)
+                    if changed is not None:
+                        dt, seg_steps = changed
+                        t_seg, n_seg = t, n
         except PfdemError:
             raise  # raised by collective checks, on every rank at once
         except BaseException:
@@ -321,7 +366,7 @@ class Simulation:
                 f.close()
         stepping = time.perf_counter() - t_start
         self.u, self.v = u, v_now
-        return {"stepping_time_s": stepping, "steps": nsteps}
+        return {"stepping_time_s": stepping, "steps": n}
 
     # ---------------------------------------------------------- diagnostics
     def energies(self, u, v, w_ext, w_coh):
