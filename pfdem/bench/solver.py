@@ -2,7 +2,8 @@
 
     ./run python -m pfdem.bench.solver [--cases paper,paper-nocontact,200k] [--ranks 1,2]
 
-``paper``: the paper baseline to 32 us (meshing included in the wall time);
+``paper``: the paper baseline to 32 us (meshing included in the wall time); ``paper-adaptive``:
+the same with ``solver.time_step = "adaptive"``;
 ``paper-nocontact``: the same as before fragments had contact, ``contact.model = "none"``
 with small-strain kinematics (co-rotation without contact goes unstable once the ring
 has shattered, at 17.5 us), to show what contact and co-rotation cost.
@@ -26,6 +27,7 @@ from pfdem.bench import table
 CASES = {
     "paper": [],
     "paper-nocontact": ["--set", "contact.model='none'", "--set", "solver.kinematics='small_strain'"],
+    "paper-adaptive": ["--set", "solver.time_step='adaptive'"],
     "200k": ["--set", "geometry.h_inner=0.06e-3", "--set", "geometry.h_outer=0.06e-3", "--set", "t_end=0.2e-6",
              "--set", "output.every=0", "--set", "output.history_every=0.05e-6"],
 }
