@@ -85,3 +85,14 @@ def count_bodies(edge_cells: np.ndarray, ncells: int) -> int:
     inner = edge_cells[edge_cells[:, 1] >= 0]
     graph = coo_matrix((np.ones(len(inner)), (inner[:, 0], inner[:, 1])), shape=(ncells, ncells))
     return int(connected_components(graph, directed=False)[0])
+
+
+def point_in_triangles(tri: np.ndarray, p):
+    """Which triangles (n, 3, 2) contain the point p, boundary included (to 1e-12), and p's
+    barycentric coordinates in each (n, 3): p = sum_i lam_i x_i, lam = (1 - l1 - l2, l1, l2)."""
+    a, b, c = tri[:, 0], tri[:, 1], tri[:, 2]
+    det = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (c[:, 0] - a[:, 0]) * (b[:, 1] - a[:, 1])
+    l1 = ((p[0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (c[:, 0] - a[:, 0]) * (p[1] - a[:, 1])) / det
+    l2 = ((b[:, 0] - a[:, 0]) * (p[1] - a[:, 1]) - (p[0] - a[:, 0]) * (b[:, 1] - a[:, 1])) / det
+    inside = (l1 >= -1e-12) & (l2 >= -1e-12) & (l1 + l2 <= 1 + 1e-12)
+    return inside, np.stack([1 - l1 - l2, l1, l2], axis=1)

@@ -41,7 +41,7 @@ from pfdem import fracture
 from pfdem.errors import InstabilityError, PfdemError
 from pfdem.laws.elasticity import strain_energy, von_mises
 from pfdem.laws.loads import make_load
-from pfdem.mesh.topology import GRAIN_BOUNDARY, INTRAGRANULAR
+from pfdem.mesh.topology import GRAIN_BOUNDARY, INTRAGRANULAR, point_in_triangles
 from pfdem.output.fields import FieldWriter
 from pfdem.solver import kernels
 from pfdem.solver.contact import Contact, PartitionContactError
@@ -106,10 +106,7 @@ class Simulation:
             self.body_force[adv] = self.model.mass[adv, None] * body_acceleration(*self.model.node_places(adv))
         self.adaptive = scene.solver.time_step == "adaptive"
         # A fixed step counts contact's springs from the start; an adaptive one once contact is on.
-        counts_contact = self.contact.enabled and (self.contact.on or not self.adaptive)
-        rows = self.contact.stiffness_rows() if counts_contact else None
-        omega2 = comm.allreduce(self.model.stiffness_bound(rows), op=MPI.MAX)
-        self.omega_max = math.sqrt(omega2)
+        self.omega_max = self.bound_omega(self.contact.enabled and (self.contact.on or not self.adaptive))
         xi = scene.solver.damping
         # Stiffness-proportional damping with ratio xi at omega_max: beta = 2 xi / omega_max, and
         # the central-difference limit becomes dt <= (2 / omega_max) (sqrt(1 + xi^2) - xi).
@@ -133,28 +130,23 @@ class Simulation:
 
     # ----------------------------------------------------------------- gauges
     def _setup_gauges(self):
-        """Each gauge lives in the owned cell that contains it (barycentric test)."""
+        """Each gauge lives in the owned cell that contains it (barycentric test); on a shared
+        side, the containing cell with the smallest serial id, on any number of ranks."""
         m = self.model
         self.gauges = []
-        xy = self.part.cell_xy
+        cells = m.owned_cells
+        xy = self.part.cell_xy[cells]
         for gauge in self.scene.gauges:
-            p = np.asarray(gauge.position)
-            cells = m.owned_cells
-            a, b, c = xy[cells, 0], xy[cells, 1], xy[cells, 2]
-            det = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (c[:, 0] - a[:, 0]) * (b[:, 1] - a[:, 1])
-            l1 = ((p[0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (c[:, 0] - a[:, 0]) * (p[1] - a[:, 1])) / det
-            l2 = ((b[:, 0] - a[:, 0]) * (p[1] - a[:, 1]) - (p[0] - a[:, 0]) * (b[:, 1] - a[:, 1])) / det
-            inside = (l1 >= -1e-12) & (l2 >= -1e-12) & (l1 + l2 <= 1 + 1e-12)
+            inside, lam = point_in_triangles(xy, np.asarray(gauge.position))
             hit = np.flatnonzero(inside)
+            hit = hit[np.argsort(self.part.cell_id[cells[hit]], kind="stable")]  # smallest serial id first
             serial = int(self.part.cell_id[cells[hit[0]]]) if len(hit) else 2**31
             best = self.comm.allreduce(serial, op=MPI.MIN)
             if best == 2**31:
                 raise PfdemError(f"gauge '{gauge.name}' at {list(gauge.position)} lies in no cell of the mesh")
             mine = len(hit) and serial == best
             if mine:
-                k = cells[hit[0]]
-                lam = np.array([1 - l1[hit[0]] - l2[hit[0]], l1[hit[0]], l2[hit[0]]])
-                self.gauges.append((gauge, k, lam))
+                self.gauges.append((gauge, cells[hit[0]], lam[hit[0]]))
 
     def gauge_rows(self, t, u, v):
         rows = []
@@ -221,12 +213,17 @@ class Simulation:
             return 1.0
         return self.hole_area(u) / self.area0
 
+    def bound_omega(self, with_contact: bool) -> float:
+        """omega_max over all ranks (collective): the Gershgorin bound of the bulk and the cohesive
+        edges in the kernel, plus contact's springs if ``with_contact``."""
+        rows = self.contact.stiffness_rows() if with_contact else None
+        return math.sqrt(self.comm.allreduce(self.model.stiffness_bound(rows), op=MPI.MAX))
+
     def stable_step(self) -> float:
         """The stable step now (collective): 2 / omega_max (sqrt(1 + xi^2) - xi) with omega_max^2 the
         Gershgorin bound of the bulk, the cohesive edges still in the kernel and, once contact is
         on, its springs; xi = beta omega_max / 2 is the damping ratio of the fixed beta at omega_max."""
-        rows = self.contact.stiffness_rows() if self.contact.on else None
-        omega = math.sqrt(self.comm.allreduce(self.model.stiffness_bound(rows), op=MPI.MAX))
+        omega = self.bound_omega(self.contact.on)
         xi = 0.5 * self.beta * omega
         return 2.0 / omega * (math.sqrt(1.0 + xi * xi) - xi)
 
@@ -411,7 +408,7 @@ class Simulation:
             scale = self.max_work + self.initial_energy  # largest energy supplied so far
             balanced = (step < BALANCE_FROM_STEP or scale < 1e-12
                         or abs(w_ext + self.initial_energy - held - dissipated) <= BALANCE_LIMIT * scale)
-            grown = step >= WARMUP_STEPS and held > ENERGY_GROWTH * (self.max_work + self.initial_energy)
+            grown = step >= WARMUP_STEPS and held > ENERGY_GROWTH * scale
             if balanced and not grown:
                 return energies
         self._raise_unstable(t, step, u, v)
@@ -511,44 +508,47 @@ class Simulation:
         writer.write(t, node_f, cell_f, edge_f)
 
     # --------------------------------------------------------------- summary
+    def _reduce(self, x, op=MPI.SUM):
+        """x reduced over the ranks (x itself on one rank)."""
+        return self.comm.allreduce(x, op=op) if self.comm.size > 1 else x
+
     def contact_summary(self) -> dict:
         """Contact figures (collective): released edges, candidate pairs, searches and their time."""
         c, m = self.contact, self.model
         released = int(m.coh_owned.sum() - m.coh_owned[m.coh_active].sum()) if m.ncoh else 0
-        red = lambda x, op=MPI.SUM: self.comm.allreduce(x, op=op) if self.comm.size > 1 else x
+        red = self._reduce
         return {"model": self.scene.contact.model if c.enabled else "none",
                 "released_edges": red(released), "max_candidate_pairs": red(c.max_pairs),
                 "rebuilds": red(c.rebuilds, MPI.MAX), "search_time_s": red(c.search_time, MPI.MAX)}
 
     def fracture_summary(self) -> dict:
         m = self.model
-        broken = {"intragranular": 0, "grain_boundary": 0}
-        length = {"intragranular": 0.0, "grain_boundary": 0.0}
-        damaged = {"intragranular": 0.0, "grain_boundary": 0.0}
-        if m.ncoh:
-            d = m.edge_damage()
-            for kind, name in ((INTRAGRANULAR, "intragranular"), (GRAIN_BOUNDARY, "grain_boundary")):
-                sel = m.coh_owned & (m.coh_kind == kind)
-                broken[name] = int((d[sel] >= 1).sum())
-                length[name] = float(m.coh_length[sel & (d >= 1)].sum())
-                damaged[name] = float(m.coh_length[sel & (d > 0) & (d < 1)].sum())
-        red = lambda x, op=MPI.SUM: self.comm.allreduce(x, op=op) if self.comm.size > 1 else x
-        broken = {k: red(v) for k, v in broken.items()}
-        length = {k: red(v) for k, v in length.items()}
-        damaged = {k: red(v) for k, v in damaged.items()}
-        total = sum(length.values())
+        kinds = ((INTRAGRANULAR, "intragranular"), (GRAIN_BOUNDARY, "grain_boundary"))
+        broken = {name: 0 for _, name in kinds}
+        length = {name: 0.0 for _, name in kinds}
+        damaged = {name: 0.0 for _, name in kinds}
         # Mode at initiation and failure time of the broken edges (docs/theory.md).
-        mode = {name: {"tensile": 0, "shear": 0} for name in ("intragranular", "grain_boundary")}
+        mode = {name: {"tensile": 0, "shear": 0} for _, name in kinds}
         first, last = np.inf, -np.inf
         if m.ncoh:
             d, edge_mode = m.edge_damage(), m.edge_mode()
-            for kind, name in ((INTRAGRANULAR, "intragranular"), (GRAIN_BOUNDARY, "grain_boundary")):
-                sel = m.coh_owned & (m.coh_kind == kind) & (d >= 1)
-                mode[name] = {"tensile": red(int((edge_mode[sel] == 0).sum())), "shear": red(int((edge_mode[sel] == 1).sum()))}
+            for kind, name in kinds:
+                sel = m.coh_owned & (m.coh_kind == kind)
+                gone = sel & (d >= 1)
+                broken[name] = int(gone.sum())
+                length[name] = float(m.coh_length[gone].sum())
+                damaged[name] = float(m.coh_length[sel & (d > 0) & (d < 1)].sum())
+                mode[name] = {"tensile": int((edge_mode[gone] == 0).sum()), "shear": int((edge_mode[gone] == 1).sum())}
             times = m.failure_time[m.coh_owned & ~np.isnan(m.failure_time)]
             if len(times):
                 first, last = float(times.min()), float(times.max())
+        red = self._reduce
+        broken = {k: red(v) for k, v in broken.items()}
+        length = {k: red(v) for k, v in length.items()}
+        damaged = {k: red(v) for k, v in damaged.items()}
+        mode = {k: {side: red(n) for side, n in v.items()} for k, v in mode.items()}
         first, last = red(first, MPI.MIN), red(last, MPI.MAX)
+        total = sum(length.values())
         return {"broken": broken, "crack_length_m": length,
                 "intergranular_fraction": length["grain_boundary"] / total if total > 0 else 0.0,
                 "damaged_length_m": damaged, "mode_at_initiation": mode,
