@@ -31,7 +31,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from pfdem.plot import draw_crack_map, draw_zone_map, frame_times, save  # noqa: E402
+from pfdem.plot import cohesive_frame, draw_crack_map, draw_zone_map, frame_times, save  # noqa: E402
 
 here = Path(__file__).resolve().parent
 figures = here / "figures" / "paper"
@@ -49,11 +49,7 @@ def summary(out: Path) -> dict:
 
 def cracks_by_time(out: Path):
     """Broken edges of the last frame sorted by failure time: (t, cumulative GB length, cumulative length)."""
-    with h5py.File(out / "fields.h5", "r") as f:
-        last = sorted(f["frames"])[-1]
-        t = f[f"frames/{last}/failure_time"][:]
-        kind = f["cohesive/kind"][:]
-        xy = f["cohesive/geometry"][:][f["cohesive/topology"][:]]
+    xy, kind, t = cohesive_frame(out, -1, "failure_time")
     length = np.linalg.norm(xy[:, 1] - xy[:, 0], axis=1)
     broken = t >= 0
     order = np.argsort(t[broken], kind="stable")
@@ -64,10 +60,7 @@ def cracks_by_time(out: Path):
 def sector_spread(out: Path, t: float, sectors: int = 12) -> float:
     """Non-uniformity of the cracking around the bore at time t: the coefficient of variation
     (std / mean) of the crack length formed by t in ``sectors`` equal angular sectors."""
-    with h5py.File(out / "fields.h5", "r") as f:
-        last = sorted(f["frames"])[-1]
-        tf = f[f"frames/{last}/failure_time"][:]
-        xy = f["cohesive/geometry"][:][f["cohesive/topology"][:]]
+    xy, _, tf = cohesive_frame(out, -1, "failure_time")
     length = np.linalg.norm(xy[:, 1] - xy[:, 0], axis=1)
     mid = xy.mean(1)
     sector = ((np.arctan2(mid[:, 1], mid[:, 0]) + np.pi) / (2 * np.pi) * sectors).astype(int) % sectors

@@ -82,18 +82,28 @@ def frame_times(out: Path) -> np.ndarray:
     return np.array(values[: len(values) // 2])
 
 
-def crack_segments(out: Path, frame: int = -1):
-    """The broken cohesive edges of a frame as (segments (n, 2, 2) in the reference
-    configuration, kind (n,)), read from fields.h5 (serial h5py: the file is complete)."""
+def cohesive_frame(out: Path, frame: int = -1, field: str = "broken"):
+    """Every cohesive edge as (segments (n, 2, 2) in the reference configuration, kind (n,),
+    the frame's ``field`` (n,)), read from fields.h5 (serial h5py: the file is complete);
+    None without cohesive edges."""
     import h5py
 
     with h5py.File(out / "fields.h5", "r") as f:
         if "cohesive" not in f:
-            return np.zeros((0, 2, 2)), np.zeros(0, int)
+            return None
         name = sorted(f["frames"])[frame]
-        broken = f[f"frames/{name}/broken"][:] > 0
-        xy = f["cohesive/geometry"][:][f["cohesive/topology"][:]]
-        return xy[broken], f["cohesive/kind"][:][broken]
+        return (f["cohesive/geometry"][:][f["cohesive/topology"][:]], f["cohesive/kind"][:],
+                f[f"frames/{name}/{field}"][:])
+
+
+def crack_segments(out: Path, frame: int = -1):
+    """The broken cohesive edges of a frame as (segments (n, 2, 2) in the reference
+    configuration, kind (n,))."""
+    edges = cohesive_frame(out, frame)
+    if edges is None:
+        return np.zeros((0, 2, 2)), np.zeros(0, int)
+    xy, kind, broken = edges
+    return xy[broken > 0], kind[broken > 0]
 
 
 #: Zone classes of pfdem.fracture.edge_zones: crushed, radial, circumferential, other, microcrack.
@@ -104,16 +114,13 @@ def edge_zone_classes(out: Path, frame: int = -1):
     """Every cohesive edge of a frame (segments (n, 2, 2), reference configuration) with its zone
     class (pfdem.fracture.edge_zones) and the zone figures, from fields.h5 and scene.toml. The
     file keeps each edge's end points; equal coordinates are one mesh vertex."""
-    import h5py
-
     from pfdem import fracture
 
-    with h5py.File(out / "fields.h5", "r") as f:
-        if "cohesive" not in f:
-            return np.zeros((0, 2, 2)), np.zeros(0, np.int8), fracture.no_zones()
-        name = sorted(f["frames"])[frame]
-        broken = f[f"frames/{name}/broken"][:] > 0
-        xy = f["cohesive/geometry"][:][f["cohesive/topology"][:]]
+    edges = cohesive_frame(out, frame)
+    if edges is None:
+        return np.zeros((0, 2, 2)), np.zeros(0, np.int8), fracture.no_zones()
+    xy, _, broken = edges
+    broken = broken > 0
     _, vertices = np.unique(xy.reshape(-1, 2), axis=0, return_inverse=True)
     g = scene_value(out / "scene.toml", "geometry")
     center = np.asarray(g["center"], float)
@@ -195,8 +202,8 @@ def plot_run(out: Path, times=(3.4e-6, 7.3e-6), vmax: float = 200e6) -> list[Pat
 
     out = Path(out)
     written = []
-    xy, _ = grain_tint(out)
     with h5py.File(out / "fields.h5", "r") as f:
+        xy = f["bulk/geometry"][:].reshape(-1, 3, 2)
         frames = sorted(f["frames"])
         ftimes = frame_times(out)
         picks = sorted({int(np.argmin(np.abs(ftimes - t))) for t in times})
