@@ -1,8 +1,18 @@
-"""Benchmarks (measurements, not tests): run them with ``./run python -m pfdem.bench.NAME``."""
+"""Benchmarks (measurements, not tests): ``pfdem bench accuracy|stability|speed``, or the older
+``./run python -m pfdem.bench.NAME`` scripts."""
 
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
+
+from pfdem.sweep import atomic_csv
+
+
+def write_table(path: Path, rows: list[dict], columns=None) -> None:
+    """rows (dicts) as a CSV table at path, written whole and then moved into place; the columns
+    default to every key, in the order first seen."""
+    atomic_csv(path, list(columns or dict.fromkeys(k for r in rows for k in r)), rows)
 
 
 def table(doc: str, option: str, default: str, parse, run_once, columns) -> None:

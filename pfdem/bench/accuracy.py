@@ -30,7 +30,6 @@ plots ring-convergence.png, work-precision.png, penalty.png and fracture-spread.
 
 from __future__ import annotations
 
-import csv
 import json
 import math
 import subprocess
@@ -40,7 +39,9 @@ from pathlib import Path
 
 import numpy as np
 
+from pfdem.bench import write_table
 from pfdem.bench.axisymmetric import radial_wave
+from pfdem.mesh.topology import point_in_triangles
 
 T_END = 3e-6
 HISTORY = 0.02e-6
@@ -64,13 +65,18 @@ def pulse_table(path: Path, peak: float = 100e6, duration: float = 2e-6, rows: i
     return path
 
 
+def pulse_ring(h: float, pulse: Path, t_end: float = T_END) -> list[str]:
+    """The homogeneous ring at uniform element size h under the pulse table, to t_end."""
+    return ["microstructure.kind='homogeneous'", "explosive.load='table'", f"explosive.file='{pulse}'",
+            f"geometry.h_inner={h}", f"geometry.h_outer={h}", f"t_end={t_end}"]
+
+
 def ring_settings(h: float, pulse: Path) -> list[str]:
+    """pulse_ring with the benchmark's gauges, frames and history rows."""
     gauges = ", ".join(f"{{name='{n}', position=[{r * math.cos(math.radians(a))!r}, {r * math.sin(math.radians(a))!r}]}}"
                        for n, r, a in GAUGES)
-    return ["microstructure.kind='homogeneous'", "explosive.load='table'", f"explosive.file='{pulse}'",
-            f"geometry.h_inner={h}", f"geometry.h_outer={h}", f"t_end={T_END}", f"output.every={FRAMES}",
-            "output.fields=['displacement', 'velocity', 'stress']",
-            f"output.history_every={HISTORY}", f"gauges=[{gauges}]"]
+    return pulse_ring(h, pulse) + [f"output.every={FRAMES}", "output.fields=['displacement', 'velocity', 'stress']",
+                                   f"output.history_every={HISTORY}", f"gauges=[{gauges}]"]
 
 
 def never_breaking(factor: float) -> list[str]:
@@ -117,12 +123,7 @@ def gauge_cell_radius(out: Path, position) -> float:
     with h5py.File(out / "fields.h5", "r") as f:
         xy = f["bulk/geometry"][:].reshape(-1, 3, 2)
         ids = f["bulk/cell_id"][:]
-    p = np.asarray(position)
-    a, b, c = xy[:, 0], xy[:, 1], xy[:, 2]
-    det = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (c[:, 0] - a[:, 0]) * (b[:, 1] - a[:, 1])
-    l1 = ((p[0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (c[:, 0] - a[:, 0]) * (p[1] - a[:, 1])) / det
-    l2 = ((b[:, 0] - a[:, 0]) * (p[1] - a[:, 1]) - (p[0] - a[:, 0]) * (b[:, 1] - a[:, 1])) / det
-    inside = np.flatnonzero((l1 >= -1e-12) & (l2 >= -1e-12) & (l1 + l2 <= 1 + 1e-12))
+    inside = np.flatnonzero(point_in_triangles(xy, np.asarray(position))[0])
     k = inside[np.argmin(ids[inside])]
     return float(np.hypot(*xy[k].mean(0)))
 
@@ -274,14 +275,6 @@ def fracture_spread(rows: list[dict]) -> list[dict]:
     return out
 
 
-def write_csv(path: Path, rows: list[dict], columns=None) -> None:
-    columns = columns or list(dict.fromkeys(k for r in rows for k in r))
-    with open(path, "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=columns)
-        w.writeheader()
-        w.writerows(rows)
-
-
 def plots(out: Path, rows: list[dict], orders: list[dict]) -> list[Path]:
     import matplotlib
 
@@ -371,13 +364,13 @@ def run(out: Path, families, sizes=SIZES, factors=FACTORS, seeds=SEEDS, say=prin
         rows += penalty_family(work, pulse, ref, factors, say)
     if "fracture" in families:
         rows += fracture_family(work, seeds, say)
-    write_csv(out / "work_precision.csv", rows, COLUMNS)
+    write_table(out / "work_precision.csv", rows, COLUMNS)
     orders = observed_orders(rows)
     if orders:
-        write_csv(out / "orders.csv", orders)
+        write_table(out / "orders.csv", orders)
     spread = fracture_spread(rows)
     if spread:
-        write_csv(out / "fracture_spread.csv", spread)
+        write_table(out / "fracture_spread.csv", spread)
     for path in plots(out, rows, orders):
         say(f"  wrote {path}")
     return rows

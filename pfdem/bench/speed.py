@@ -23,7 +23,6 @@ Writes OUT/speed.csv (every run), OUT/speed_summary.csv (medians) and OUT/roofli
 
 from __future__ import annotations
 
-import csv
 import json
 import statistics
 import time
@@ -31,6 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
+from pfdem.bench import write_table
 from pfdem.bench.solver import run_once
 
 PHASES = ("bulk", "cohesive", "search", "contact", "load", "exchange", "drift", "kick", "output", "other")
@@ -102,12 +102,8 @@ def run(out: Path, cases, ranks_list, repeat: int = 3, say=print) -> list[dict]:
         memory["kb_per_cell"] = ((serial[-1]["peak_memory_mb"] - serial[0]["peak_memory_mb"]) * 1024
                                  / (serial[-1]["cells"] - serial[0]["cells"]))
     (out / "roofline.json").write_text(json.dumps({"bandwidth_B_per_s": bw, "bytes": BYTES, **memory}, indent=1) + "\n")
-    for path, rows in ((out / "speed.csv", [{k: v for k, v in r.items() if k != "timing"} for r in runs]),
-                       (out / "speed_summary.csv", summary)):
-        with open(path, "w", newline="") as f:
-            w = csv.DictWriter(f, fieldnames=list(dict.fromkeys(k for r in rows for k in r)))
-            w.writeheader()
-            w.writerows(rows)
+    write_table(out / "speed.csv", [{k: v for k, v in r.items() if k != "timing"} for r in runs])
+    write_table(out / "speed_summary.csv", summary)
     if memory:
         say(f"  memory: {memory['kb_per_cell']:.2f} KB per cell above the smallest case")
     return summary

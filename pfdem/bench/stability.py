@@ -43,7 +43,8 @@ from pathlib import Path
 
 import numpy as np
 
-from pfdem.bench.accuracy import never_breaking, pulse_table
+from pfdem.bench import write_table
+from pfdem.bench.accuracy import never_breaking, pulse_ring, pulse_table
 
 BALANCE_OK = 0.05
 CFLS = (0.1, 0.25, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0)
@@ -54,9 +55,8 @@ COLUMNS = ("family", "case", "setting", "value", "status", "exit", "dt_s", "dt_s
 
 
 def ring(pulse: Path, h: float = 0.5e-3, t_end: float = 3e-6) -> list[str]:
-    return ["microstructure.kind='homogeneous'", "explosive.load='table'", f"explosive.file='{pulse}'",
-            f"geometry.h_inner={h}", f"geometry.h_outer={h}", f"t_end={t_end}", "output.every=0",
-            "output.history_every=0.05e-6"]
+    """The accuracy benchmark's pulse-loaded ring, its last frame and a history row every 0.05 us."""
+    return pulse_ring(h, pulse, t_end) + ["output.every=0", "output.history_every=0.05e-6"]
 
 
 SCENES = {  # name -> (preset, settings given the pulse file); the rings ring on for 20 us after the pulse
@@ -183,14 +183,6 @@ def long_family(work: Path, pulse: Path, t_end: float, say) -> tuple[list[dict],
     return rows, drift
 
 
-def write_csv(path: Path, rows: list[dict], columns=None) -> None:
-    columns = columns or list(dict.fromkeys(k for r in rows for k in r))
-    with open(path, "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=columns, extrasaction="ignore")
-        w.writeheader()
-        w.writerows(rows)
-
-
 def read_csv(path: Path) -> list[dict]:
     if not path.is_file():
         return []
@@ -245,7 +237,7 @@ def run(out: Path, families, long_end: float = 1e-3, say=print) -> list[dict]:
     if "cfl" in families:
         cfl_rows, limits = cfl_family(work, pulse, say)
         rows += cfl_rows
-        write_csv(out / "cfl_limits.csv", limits)
+        write_table(out / "cfl_limits.csv", limits)
     if "stiffness" in families:
         rows += sweep_family(work, "stiffness", "interfaces.stiffness_factor", FACTORS, "paper-baseline",
                              ["t_end=3e-6", "output.every=1e-6"], say)
@@ -261,7 +253,7 @@ def run(out: Path, families, long_end: float = 1e-3, say=print) -> list[dict]:
     if "long" in families:
         long_rows, drift = long_family(work, pulse, long_end, say)
         rows += long_rows
-        write_csv(out / "long_drift.csv", drift)
-    write_csv(out / "stability.csv", rows, COLUMNS)
+        write_table(out / "long_drift.csv", drift)
+    write_table(out / "stability.csv", rows, COLUMNS)
     say(f"  wrote {plot(out)}")
     return rows
