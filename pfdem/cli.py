@@ -182,8 +182,10 @@ def make_output(out: Path, scene, comm) -> None:
     comm.Barrier()
 
 
-def speaker(comm, quiet: bool):
-    return (lambda *a: print(*a, flush=True)) if comm.rank == 0 and not quiet else (lambda *a: None)
+def speaker(quiet: bool, comm=None):
+    """print (flushed) unless quiet; under MPI on rank 0 only."""
+    talks = not quiet and (comm is None or comm.rank == 0)
+    return (lambda *a: print(*a, flush=True)) if talks else (lambda *a: None)
 
 
 def cmd_mesh(args, petsc_args) -> int:
@@ -191,7 +193,7 @@ def cmd_mesh(args, petsc_args) -> int:
     from pfdem.stats import mesh_statistics, partition_statistics
 
     scene, comm, mesh, part, t_mesh, t_part = prepare(args, petsc_args)
-    say = speaker(comm, args.quiet)
+    say = speaker(args.quiet, comm)
     out = Path(args.output)
     make_output(out, scene, comm)
     xdmf = write_mesh(out, part, comm)
@@ -211,7 +213,7 @@ def cmd_run(args, petsc_args) -> int:
 
     t0 = time.perf_counter()
     scene, comm, mesh, part, t_mesh, t_part = prepare(args, petsc_args)
-    say = speaker(comm, args.quiet)
+    say = speaker(args.quiet, comm)
     out = Path(args.output)
     make_output(out, scene, comm)
     sim = Simulation(scene, part, comm, say)
@@ -236,7 +238,7 @@ def cmd_sweep(args, petsc_args) -> int:
     from pfdem.errors import PfdemError as Failed
     from pfdem.sweep import read_sweep, run_sweep
 
-    say = (lambda *a: None) if args.quiet else print
+    say = speaker(args.quiet)
     sweep = read_sweep(args.sweep, args.overrides)  # every case checked before anything is written
     say(f"pfdem {__version__}: sweep '{args.sweep}', {len(sweep.cases)} cases, {sweep.ranks} rank(s) each, "
         f"{sweep.parallel} at a time")
@@ -251,11 +253,11 @@ def cmd_sweep(args, petsc_args) -> int:
 def cmd_plot(args, petsc_args) -> int:
     from pfdem.plot import plot_run, plot_sweep
 
+    say = speaker(args.quiet)
     out = Path(args.output)
     if (out / "sweep.json").is_file() and (out / "summary.csv").is_file():
         for path in plot_sweep(out):
-            if not args.quiet:
-                print(f"  wrote {path}")
+            say(f"  wrote {path}")
         return 0
     missing = [f for f in ("fields.h5", "fields.xdmf", "gauges.csv", "energy.csv") if not (out / f).is_file()]
     if missing:
@@ -265,8 +267,7 @@ def cmd_plot(args, petsc_args) -> int:
     except ValueError:
         raise SceneError(f"--times = '{args.times}': expected comma-separated times in s, e.g. 3.4e-6,7.3e-6") from None
     for path in plot_run(out, times):
-        if not args.quiet:
-            print(f"  wrote {path}")
+        say(f"  wrote {path}")
     return 0
 
 
@@ -282,7 +283,7 @@ def number_list(option: str, text: str, kind=float) -> list:
 
 
 def cmd_bench(args, petsc_args) -> int:
-    say = (lambda *a: None) if args.quiet else print
+    say = speaker(args.quiet)
     if args.benchmark == "accuracy":
         from pfdem.bench import accuracy
 
