@@ -204,3 +204,28 @@ def test_overlap_area_of_two_triangles_and_its_gradient():
         centroid = Polygon(x[:3]).intersection(Polygon(x[3:])).centroid
         assert np.allclose(cen, [centroid.x, centroid.y], atol=1e-9)
     assert checked > 30
+
+
+@pytest.mark.parametrize("b", [
+    [[0.5, 0.0], [1.5, 0.0], [0.5, 1.0]],  # a side along a's side, both triangles on the same side of it
+    [[1.0, 0.2], [1.0, 0.9], [0.4, 0.6]],  # a side inside a's side x = 1, pointing the other way
+    [[0.3, 0.0], [1.0, 0.0], [1.0, 0.8]],  # two sides on a's two sides, a corner on a's corner
+])
+def test_overlap_of_triangles_with_coincident_sides_takes_each_boundary_segment_once(b):
+    """Faces in exact contact (sides on one line, as two blocks meeting flat): the area is the
+    intersection's and the gradient still sums to zero (no net contact force, momentum kept);
+    counting the shared segment from both triangles would give a net force."""
+    from shapely.geometry import Polygon
+
+    from pfdem.laws.contact import overlap
+
+    x = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], *b])
+    grad, cen = np.zeros((6, 2)), np.zeros(2)
+    for first, second in ((np.arange(3), np.arange(3, 6)), (np.arange(3, 6), np.arange(3))):
+        area = overlap(x, first, second, grad, cen)
+        assert abs(area - Polygon(x[:3]).intersection(Polygon(x[3:])).area) < 1e-15
+        assert area > 0.05
+        g = np.empty_like(grad)  # rows of grad follow (first, second); put them back on the nodes
+        g[first], g[second] = grad[:3], grad[3:]
+        assert np.allclose(g.sum(0), 0.0, atol=1e-15)
+        assert abs(np.sum(x[:, 0] * g[:, 1] - x[:, 1] * g[:, 0])) < 1e-15

@@ -38,9 +38,12 @@ from numba import njit
 
 
 @njit(cache=True, inline="always")
-def clip(ax, ay, bx, by, c0x, c0y, c1x, c1y, c2x, c2y):
+def clip(ax, ay, bx, by, c0x, c0y, c1x, c1y, c2x, c2y, strict):
     """The parameter range [s0, s1] of segment a->b inside the ccw triangle (c0, c1, c2)
-    (Cyrus-Beck against its three sides); s0 >= s1 when the segment misses it."""
+    (Cyrus-Beck against its three sides); s0 >= s1 when the segment misses it. A point on a
+    side of the triangle counts as inside, or with ``strict`` as outside: overlap() clips the
+    first triangle's sides one way and the second's the other, so that where two sides
+    coincide (faces in exact contact) the overlap's boundary takes that segment once."""
     s0, s1 = 0.0, 1.0
     for k in range(3):
         if k == 0:
@@ -49,15 +52,17 @@ def clip(ax, ay, bx, by, c0x, c0y, c1x, c1y, c2x, c2y):
             px, py, qx, qy = c1x, c1y, c2x, c2y
         else:
             px, py, qx, qy = c2x, c2y, c0x, c0y
-        # inside: cross(q - p, x - p) >= 0, with x = a + s (b - a)
+        # inside: cross(q - p, x - p) >= 0 (> 0 if strict), with x = a + s (b - a)
         ex, ey = qx - px, qy - py
         fa = ex * (ay - py) - ey * (ax - px)
         fb = ex * (by - py) - ey * (bx - px)
-        if fa < 0.0 and fb < 0.0:
+        out_a = fa <= 0.0 if strict else fa < 0.0
+        out_b = fb <= 0.0 if strict else fb < 0.0
+        if out_a and out_b:
             return 1.0, 0.0
-        if fa < 0.0:
+        if out_a:
             s0 = max(s0, fa / (fa - fb))
-        elif fb < 0.0:
+        elif out_b:
             s1 = min(s1, fa / (fa - fb))
     return s0, s1
 
@@ -82,7 +87,7 @@ def overlap(x, cn_a, cn_b, grad, cen):
         for k in range(3):
             p, q = me[k], me[(k + 1) % 3]
             ax, ay, bx, by = x[p, 0], x[p, 1], x[q, 0], x[q, 1]
-            s0, s1 = clip(ax, ay, bx, by, x[o0, 0], x[o0, 1], x[o1, 0], x[o1, 1], x[o2, 0], x[o2, 1])
+            s0, s1 = clip(ax, ay, bx, by, x[o0, 0], x[o0, 1], x[o1, 0], x[o1, 1], x[o2, 0], x[o2, 1], side == 1)
             if s1 <= s0:
                 continue
             ex, ey = bx - ax, by - ay
