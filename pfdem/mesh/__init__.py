@@ -65,6 +65,8 @@ def build_mesh(scene) -> Mesh:
     g = scene.geometry
     pieces = cut(tess.vertices, tess.grains, g)
     points, cells, owner = mesh_pieces(pieces, g, boundary_circles(g))
+    order, points, cells = topology.spatial_order(points, cells)
+    owner = owner[order]
     piece_grain = np.array([p.grain for p in pieces])
     # Renumber grains to those present in the specimen, in order of first appearance.
     present, cell_grain = np.unique(piece_grain[owner], return_inverse=True)

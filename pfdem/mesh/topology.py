@@ -15,6 +15,43 @@ KIND_NAMES = {INTRAGRANULAR: "intragranular", GRAIN_BOUNDARY: "grain_boundary", 
 LOCAL_EDGES = np.array([[0, 1], [1, 2], [2, 0]])
 
 
+def hilbert_index(xy: np.ndarray, bits: int = 16) -> np.ndarray:
+    """Position of each point along a Hilbert curve over the points' bounding square, its side
+    cut into 2^bits cells: points close on the curve are close in the plane."""
+    lo = xy.min(0)
+    span = max(float((xy.max(0) - lo).max()), 1e-300)
+    q = np.minimum(((xy - lo) / span * 2**bits).astype(np.int64), 2**bits - 1)
+    x, y = q[:, 0].copy(), q[:, 1].copy()
+    d = np.zeros(len(xy), np.int64)
+    s = 1 << (bits - 1)
+    while s > 0:
+        rx = (x & s) > 0
+        ry = (y & s) > 0
+        d += s * s * ((3 * rx) ^ ry)
+        # Rotate the quadrant so that the curve inside it starts and ends where its parent's does.
+        flip = ~ry & rx
+        x = np.where(flip, s - 1 - x, x)
+        y = np.where(flip, s - 1 - y, y)
+        swap = ~ry
+        x, y = np.where(swap, y, x), np.where(swap, x, y)
+        s >>= 1
+    return d
+
+
+def spatial_order(points: np.ndarray, cells: np.ndarray):
+    """Cells sorted along a Hilbert curve through their centroids, and the points renumbered
+    in the order the sorted cells first use them: (the cells' order, new points, new cells). Neighbouring cells
+    then sit close in memory, and so do their nodes and edges, which is what the time loop's
+    gathers need (a mesh generator numbers by its own fronts)."""
+    order = np.argsort(hilbert_index(points[cells].mean(1)), kind="stable")
+    cells = cells[order]
+    _, first = np.unique(cells.ravel(), return_index=True)
+    used = cells.ravel()[np.sort(first)]  # old point ids in order of first use
+    new_id = np.full(len(points), -1, np.int64)
+    new_id[used] = np.arange(len(used))
+    return order, points[used], new_id[cells]
+
+
 def edges_of(cells: np.ndarray):
     """Unique edges (sorted vertex pairs), each cell's three edge ids, and each edge's cells.
 
