@@ -52,6 +52,15 @@ class PartitionContactError(PfdemError):
     """A contact pair acts across the partition boundary beyond the ghost layer (exit status 1)."""
 
 
+def ranges(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """The concatenated integer ranges lo[k] .. hi[k] - 1."""
+    n = hi - lo
+    if n.sum() == 0:
+        return np.zeros(0, np.int64)
+    start = np.repeat(lo - np.concatenate([[0], np.cumsum(n)[:-1]]), n)
+    return start + np.arange(n.sum())
+
+
 def contact_applies(scene) -> bool:
     """Contact needs fragments: the penalty model on an intrinsic cohesive mesh."""
     return scene.contact.model == "penalty" and scene.interfaces.model == "intrinsic"
@@ -79,7 +88,6 @@ class Contact:
         c = scene.contact
         self.enabled = contact_applies(scene) and model.ncoh > 0
         self.model, self.part, self.comm = model, part, comm
-        self.built_mask = None
         self.friction = c.friction
         self.factor = c.stiffness_factor
         # On (on every rank at once) from the start when the mesh has several bodies, else at the
@@ -119,6 +127,12 @@ class Contact:
         self.margin = c.search_margin * float(lengths.min()) if ncell else 0.0
         self._setup_parallel(part, comm)
         self.u_built = None
+        self.dirty = True  # the free-edge masks changed since the last build
+        # The cells around each vertex (CSR), for the surface layer of a rebuild.
+        verts = part.cell_vertices.ravel()
+        order = np.argsort(verts, kind="stable")
+        self.star_vertex = verts[order]
+        self.star_cell = order // 3
 
     def _cell_pair_key(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         """One integer per unordered pair of local cells (the bond lookup's key)."""
@@ -131,6 +145,7 @@ class Contact:
         self.owner = np.full(ncell, comm.rank, np.int64)
         self.holders = np.full(ncell, 1 << comm.rank, np.int64)
         self.sf = None
+        self.ghost_cells = np.flatnonzero(~part.owned)
         if comm.size == 1:
             return
         if comm.size > 62:
@@ -174,8 +189,11 @@ class Contact:
     def mark_damaged(self, edges: np.ndarray) -> None:
         """Both sides of these fully damaged edges become contact faces."""
         m = self.model
+        cells = m.coh_cells[edges].ravel()
+        before = self.mask[cells].copy()
         for side in range(2):
             np.bitwise_or.at(self.mask, m.coh_cells[edges, side], np.left_shift(1, self.coh_sides[edges, side]))
+        self.dirty |= not np.array_equal(self.mask[cells], before)
 
     def released(self, edges: np.ndarray) -> None:
         """These edges left the cohesive kernel: contact now holds their two cells apart."""
@@ -191,8 +209,11 @@ class Contact:
     def update(self, u) -> None:
         """Refresh the ghost masks, and rebuild the candidate list if it may have gone stale."""
         if self.sf is not None:
+            ghosts = self.ghost_cells
+            before = self.mask[ghosts].copy()
             self._exchange_masks()
-        stale = self.built_mask is None or not np.array_equal(self.mask, self.built_mask)
+            self.dirty |= not np.array_equal(self.mask[ghosts], before)
+        stale = self.dirty
         if not stale:
             stale = search.largest_move(u, self.u_built, self.contact_nodes) > 0.5 * self.margin
         if stale:
@@ -203,11 +224,15 @@ class Contact:
         m, part = self.model, self.part
         faces = np.flatnonzero(self.mask)
         # The surface layer: cells with a contact face and every cell sharing a vertex with one.
-        layer = np.flatnonzero(np.isin(part.cell_vertices, np.unique(part.cell_vertices[faces])).any(1))
+        verts = np.unique(part.cell_vertices[faces])
+        lo, hi = np.searchsorted(self.star_vertex, verts), np.searchsorted(self.star_vertex, verts, side="right")
+        layer = np.unique(self.star_cell[ranges(lo, hi)])
         nodes = m.cell_nodes[layer].ravel()
-        x = m.X + u
-        i, j = search.candidate_pairs(x, nodes, nodes // 3, layer, m.cell_nodes, self.margin)
-        a, b = nodes[i] // 3, layer[j]
+        # Positions of the layer's nodes only, numbered 0.. in the layer's order (3 per cell).
+        x = m.X[nodes] + u[nodes]
+        local = np.arange(len(nodes))
+        i, j = search.candidate_pairs(x, local, local // 3, np.arange(len(layer)), local.reshape(-1, 3), self.margin)
+        a, b = layer[i // 3], layer[j]
         # Unordered pairs of cells, each once, the lower serial id first.
         swap = part.cell_id[a] > part.cell_id[b]
         a, b = np.where(swap, b, a), np.where(swap, a, b)
@@ -226,8 +251,8 @@ class Contact:
         # Each pair is decided on its own, so it only needs both owners to hold both cells.
         self.trusted = (((self.holders[a] >> self.owner[c]) & 1) & ((self.holders[c] >> self.owner[a]) & 1)).astype(bool)
         self.contact_nodes = nodes
-        self.built_mask = self.mask.copy()
-        self.u_built = u.copy()
+        self.dirty = False
+        self.u_built = u[nodes]
         self.rebuilds += 1
         self.npairs = len(self.pair_a)
         self.max_pairs = max(self.max_pairs, self.npairs)

@@ -85,10 +85,11 @@ def candidate_pairs(x, node_list, node_cell, cell_list, cell_nodes, margin):
 
 @njit(cache=True)
 def largest_move(u, u_built, nodes):
-    """max |u - u_built| over the given nodes: how far any of them moved since the last build."""
+    """max |u[nodes[k]] - u_built[k]|: how far any of the nodes moved since the last build."""
     worst = 0.0
-    for i in nodes:
-        dx, dy = u[i, 0] - u_built[i, 0], u[i, 1] - u_built[i, 1]
+    for k in range(len(nodes)):
+        i = nodes[k]
+        dx, dy = u[i, 0] - u_built[k, 0], u[i, 1] - u_built[k, 1]
         worst = max(worst, dx * dx + dy * dy)
     return np.sqrt(worst)
 
