@@ -6,6 +6,7 @@ from pfdem.laws import cohesive as law
 from pfdem.laws.elasticity import (corotational_strain, cst_gradients, cst_internal_forces, cst_strain, lame,
                                    plane_strain_stress, strain_energy)
 from pfdem.solver import kernels
+from pfdem.solver.model import cohesive_slots
 
 
 def random_triangles(n, seed):
@@ -23,7 +24,7 @@ def test_linear_bulk_kernel_equals_the_numpy_cst():
     nodes = np.arange(120).reshape(40, 3)
     u = rng.normal(size=(120, 2)) * 1e-6
     f = np.zeros((120, 2))
-    kernels.bulk_forces(u, xy.reshape(-1, 2), nodes, np.arange(40), grad, area, lam, mu, False, f)
+    kernels.bulk_forces(u, nodes, np.arange(40), grad, area, lam, mu, False, f)
     expected = -cst_internal_forces(grad, area, plane_strain_stress(cst_strain(grad, u[nodes]), lam, mu)).reshape(-1, 2)
     assert np.allclose(f, expected, rtol=1e-12, atol=1e-12 * np.abs(expected).max())
 
@@ -36,18 +37,18 @@ def test_corotational_kernel_is_the_small_strain_cst_for_small_motion_and_blind_
     nodes = np.arange(120).reshape(40, 3)
     u = rng.normal(size=(120, 2)) * 1e-9
     f_lin, f_rot = np.zeros((120, 2)), np.zeros((120, 2))
-    kernels.bulk_forces(u, X, nodes, np.arange(40), grad, area, lam, mu, False, f_lin)
-    kernels.bulk_forces(u, X, nodes, np.arange(40), grad, area, lam, mu, True, f_rot)
+    kernels.bulk_forces(u, nodes, np.arange(40), grad, area, lam, mu, False, f_lin)
+    kernels.bulk_forces(u, nodes, np.arange(40), grad, area, lam, mu, True, f_rot)
     assert np.allclose(f_rot, f_lin, rtol=1e-6, atol=1e-6 * np.abs(f_lin).max())
     # A finite deformation, then rotated rigidly by 2 rad: same strain, forces turned with it.
     u = rng.normal(size=(120, 2)) * 1e-4
     f_rot = np.zeros((120, 2))
-    kernels.bulk_forces(u, X, nodes, np.arange(40), grad, area, lam, mu, True, f_rot)
+    kernels.bulk_forces(u, nodes, np.arange(40), grad, area, lam, mu, True, f_rot)
     angle = 2.0
     rot = np.array([[np.cos(angle), -np.sin(angle)], [np.sin(angle), np.cos(angle)]])
     x_rot = (X + u) @ rot.T
     f_big = np.zeros((120, 2))
-    kernels.bulk_forces(x_rot - X, X, nodes, np.arange(40), grad, area, lam, mu, True, f_big)
+    kernels.bulk_forces(x_rot - X, nodes, np.arange(40), grad, area, lam, mu, True, f_big)
     assert np.allclose(f_big, f_rot @ rot.T, rtol=1e-9, atol=1e-9 * np.abs(f_rot).max())
     strain, _ = corotational_strain(grad, x_rot[nodes])
     small, _ = corotational_strain(grad, (X + u)[nodes])
@@ -72,7 +73,7 @@ def test_spinning_triangle_keeps_zero_stress_energy_and_angular_momentum():
 
     def force(u):
         f = np.zeros_like(u)
-        kernels.bulk_forces(u, X, nodes, np.arange(1), grad, area, lam, mu, True, f)
+        kernels.bulk_forces(u, nodes, np.arange(1), grad, area, lam, mu, True, f)
         return f
 
     def energy_and_momentum(u, v):
@@ -101,6 +102,25 @@ def test_spinning_triangle_keeps_zero_stress_energy_and_angular_momentum():
     assert abs(l - l0) < 1e-9 * abs(l0)
 
 
+def edge_forces(u, node_a, node_b, n, t, length, current_frame, kn, ks, tn0, ts0, g, damage, dn, ds, mode,
+                owned=None):
+    """Run the cohesive edge pass over edges with one law (t_n0, t_s0, G_I = G_II = g) and per-edge
+    penalties, then gather the point forces onto the nodes through the slot table, as the cell
+    pass does. Returns (nodal forces, the kernel's return values)."""
+    ne = len(node_a)
+    stiffness = np.column_stack([np.broadcast_to(kn, ne), np.broadcast_to(ks, ne)]).astype(float)
+    table = np.array([[tn0, ts0, g, g]])
+    point_force, couple = np.zeros((2 * ne, 2)), np.zeros((ne, 2))
+    owned = np.ones(ne, bool) if owned is None else owned
+    out = kernels.cohesive_forces(u, np.arange(ne), node_a, node_b, n, t, np.broadcast_to(length, ne).astype(float),
+                                  current_frame, stiffness, np.zeros(ne, np.int8), table, damage, dn, ds, owned, mode,
+                                  point_force, couple)
+    slot, side = cohesive_slots(node_a, node_b, np.arange(ne), len(u))
+    f = np.zeros_like(u)
+    kernels.gather_edge_forces(np.arange(len(u)), slot, side, point_force, couple, f)
+    return f, out
+
+
 def test_cohesive_kernel_equals_the_law_and_counts_dissipation():
     rng = np.random.default_rng(4)
     ne = 30
@@ -114,11 +134,9 @@ def test_cohesive_kernel_equals_the_law_and_counts_dissipation():
     w = np.full(2 * ne, 2.5e-4)
     u = rng.normal(size=(4 * ne, 2)) * 5e-8
     damage, dn, ds = np.zeros(2 * ne), np.zeros(2 * ne), np.zeros(2 * ne)
-    f = np.zeros_like(u)
-    X = rng.random((4 * ne, 2))
     mode = np.full(2 * ne, -1, np.int8)
-    dissipated, _, _ = kernels.cohesive_forces(u, X, np.arange(ne), node_a, node_b, n, t, False, w, k, k, strength_n,
-                                               strength_s, g, g, damage, dn, ds, np.ones(2 * ne, bool), mode, f)
+    f, (dissipated, _, _) = edge_forces(u, node_a, node_b, n, t, 5e-4, False, 1e15, 1e15, 30e6, 60e6, 50.0,
+                                        damage, dn, ds, mode)
     jump = u[node_b] - u[node_a]
     dn_ref = np.einsum("epi,ei->ep", jump, n).ravel()
     ds_ref = np.einsum("epi,ei->ep", jump, t).ravel()
@@ -144,13 +162,10 @@ def edge_pair(rng, length=5e-4):
 
 def current_frame_edge(u, X, n, t, damage=None, kn=2e15, ks=1e15):
     """Forces, separations and damage of one current-frame cohesive edge at displacements u."""
-    one = np.ones(2)
     damage = np.zeros(2) if damage is None else damage.copy()
     dn, ds = np.zeros(2), np.zeros(2)
-    f = np.zeros_like(u)
-    kernels.cohesive_forces(u, X, np.arange(1), np.array([[0, 1]]), np.array([[2, 3]]), n, t, True, 2.5e-4 * one,
-                            kn * one, ks * one, 30e6 * one, 60e6 * one, 50.0 * one, 50.0 * one, damage, dn, ds,
-                            np.ones(2, bool), np.full(2, -1, np.int8), f)
+    f, _ = edge_forces(u, np.array([[0, 1]]), np.array([[2, 3]]), n, t, np.linalg.norm(X[1] - X[0]), True, kn, ks,
+                       30e6, 60e6, 50.0, damage, dn, ds, np.full(2, -1, np.int8))
     return f, dn, ds, damage
 
 
@@ -203,18 +218,60 @@ def test_the_initiation_mode_is_the_maxs_term_that_reached_one():
     node_a = np.arange(4).reshape(2, 2)
     node_b = node_a + 4
     n, t = np.array([[0.0, 1.0], [0.0, 1.0]]), np.array([[1.0, 0.0], [1.0, 0.0]])
-    one = np.ones(2 * ne)
-    k, tn0, ts0, g = 1e15 * one, 30e6 * one, 60e6 * one, 50.0 * one
     u = np.zeros((8, 2))
     u[node_b[0], 1] = 4e-8  # edge 0: opened, K d_n / t_n0 = 1.33
     u[node_b[1], 0] = 8e-8  # edge 1: slid, K d_s / t_s0 = 1.33
     mode = np.full(2 * ne, -1, np.int8)
-    damage, dn, ds, f = np.zeros(2 * ne), np.zeros(2 * ne), np.zeros(2 * ne), np.zeros((8, 2))
-    X = np.random.default_rng(0).random((8, 2))
-    kernels.cohesive_forces(u, X, np.arange(ne), node_a, node_b, n, t, False, 2.5e-4 * one, k, k, tn0, ts0, g, g,
-                            damage, dn, ds, np.ones(2 * ne, bool), mode, f)
+    damage, dn, ds = np.zeros(2 * ne), np.zeros(2 * ne), np.zeros(2 * ne)
+    edge_forces(u, node_a, node_b, n, t, 5e-4, False, 1e15, 1e15, 30e6, 60e6, 50.0, damage, dn, ds, mode)
     assert (damage > 0).all() and mode.tolist() == [0, 0, 1, 1]
     u[node_b[0]] = [8e-7, 0.0]  # now shear it far: its mode stays tensile
-    kernels.cohesive_forces(u, X, np.arange(ne), node_a, node_b, n, t, False, 2.5e-4 * one, k, k, tn0, ts0, g, g,
-                            damage, dn, ds, np.ones(2 * ne, bool), mode, f)
+    edge_forces(u, node_a, node_b, n, t, 5e-4, False, 1e15, 1e15, 30e6, 60e6, 50.0, damage, dn, ds, mode)
     assert mode.tolist() == [0, 0, 1, 1]
+
+
+def test_a_cell_and_an_edge_at_rest_feel_no_force_to_the_last_bit():
+    """The co-rotational stress is written in the displacement gradient: H = 0 gives P = 0
+    exactly (no reference position enters), which is what lets the active set skip cells at rest."""
+    xy, _ = random_triangles(40, 11)
+    area, grad = cst_gradients(xy)
+    lam, mu = lame(np.full(40, 60e9), np.full(40, 0.25))
+    nodes = np.arange(120).reshape(40, 3)
+    f = np.zeros((120, 2))
+    kernels.bulk_forces(np.zeros((120, 2)), nodes, np.arange(40), grad, area, lam, mu, True, f)
+    assert not f.any()
+    assert kernels.first_piola(0.0, 0.0, 0.0, 0.0, 70e9, 30e9, True) == (0.0, 0.0, 0.0, 0.0)
+    X, n, t = edge_pair(np.random.default_rng(1))
+    f, dn, ds, damage = current_frame_edge(np.zeros((4, 2)), X, n, t, np.array([0.3, 0.6]))
+    assert not f.any() and not dn.any() and not ds.any()
+
+
+def test_the_cell_pass_is_the_bulk_plus_the_gathered_edge_forces():
+    """cell_forces assigns each node its cell's bulk force plus its cohesive points' forces: the
+    same as scattering the bulk and gathering the edge pass's point forces separately."""
+    xy, rng = random_triangles(40, 12)
+    area, grad = cst_gradients(xy)
+    lam, mu = lame(np.full(40, 60e9), np.full(40, 0.25))
+    nodes = np.arange(120).reshape(40, 3)
+    # Edge e ties side 0-1 of cell 2e to side 0-1 of cell 2e + 1 (one point per node).
+    node_a = np.stack([6 * np.arange(20), 6 * np.arange(20) + 1], axis=1)
+    node_b = node_a + 3
+    angle = rng.random(20) * 2 * np.pi
+    t = np.column_stack([np.cos(angle), np.sin(angle)])
+    n = np.column_stack([t[:, 1], -t[:, 0]])
+    u = rng.normal(size=(120, 2)) * 1e-8
+    damage = rng.random(40) * 0.5
+    f_edges, _ = edge_forces(u, node_a, node_b, n, t, 5e-4, True, 2e15, 1e15, 1e9, 1e9, 50.0, damage.copy(),
+                             np.zeros(40), np.zeros(40), np.full(40, -1, np.int8))
+    f_bulk = np.zeros((120, 2))
+    kernels.bulk_forces(u, nodes, np.arange(40), grad, area, lam, mu, True, f_bulk)
+    stiffness = np.tile([2e15, 1e15], (20, 1))
+    point_force, couple = np.zeros((40, 2)), np.zeros((20, 2))
+    kernels.cohesive_forces(u, np.arange(20), node_a, node_b, n, t, np.full(20, 5e-4), True, stiffness,
+                            np.zeros(20, np.int8), np.array([[1e9, 1e9, 50.0, 50.0]]), damage.copy(), np.zeros(40),
+                            np.zeros(40), np.ones(20, bool), np.full(40, -1, np.int8), point_force, couple)
+    slot, side = cohesive_slots(node_a, node_b, np.arange(20), 120)
+    f = np.full((120, 2), np.nan)  # every node is assigned
+    kernels.cell_forces(u, np.arange(40), grad, area, lam, mu, True, slot, side, point_force, couple, f)
+    assert np.allclose(f, f_bulk + f_edges, rtol=1e-12, atol=1e-12 * np.abs(f_bulk).max())
+    assert np.abs(f_edges).max() > 1e-3 * np.abs(f_bulk).max()  # the edges do contribute

@@ -2,8 +2,10 @@
 
     ./run python -m pfdem.bench.kernels [--set geometry.h_inner=0.06e-3 --set geometry.h_outer=0.06e-3]
 
-Builds the mesh and the model (serial), then times the bulk kernel, the cohesive kernel,
-drift + kick and a force-array allocation (median of 10 calls each, after a warm-up).
+Builds the mesh and the model (serial), then times the cohesive edge pass, the cell pass
+(bulk plus the gather of the edges' point forces), drift + kick, and a force-array
+allocation (median of 10 calls each, after a warm-up), at small random displacements
+(every edge below initiation, as ahead of a crack) and in ns per cell or edge.
 """
 
 from __future__ import annotations
@@ -14,14 +16,14 @@ import time
 import numpy as np
 
 
-def median_ms(fn, n: int = 10) -> float:
+def median_s(fn, n: int = 10) -> float:
     fn()
     times = []
     for _ in range(n):
         t0 = time.perf_counter()
         fn()
         times.append(time.perf_counter() - t0)
-    return 1e3 * float(np.median(times))
+    return float(np.median(times))
 
 
 def main() -> None:
@@ -41,21 +43,27 @@ def main() -> None:
 
     scene = load_scene("paper-baseline", a.overrides)
     m = Model(scene, distribute(build_mesh(scene), MPI.COMM_WORLD))
-    kernels.warm_up()
-    u = np.random.default_rng(0).normal(size=(m.nnodes, 2)) * 1e-9
+    u = np.random.default_rng(0).normal(size=(m.nnodes, 2)) * 1e-12
     f, v, du, vn = (np.zeros((m.nnodes, 2)) for _ in range(4))
     inv = np.ones(m.nnodes)
-    print(f"cells {len(m.bulk_cells)}, cohesive points {2 * m.ncoh}, nodes {m.nnodes}")
-    bulk = median_ms(lambda: kernels.bulk_forces(u, m.X, m.cell_nodes, m.bulk_cells, m.grad, m.area, m.lam, m.mu,
-                                                 m.corotational, f))
-    print(f"bulk      {bulk:8.2f} ms")
+    ncell = len(m.bulk_cells)
+    print(f"cells {ncell}, cohesive edges {m.ncoh}, nodes {m.nnodes}")
     if m.ncoh:
-        cohesive = median_ms(lambda: kernels.cohesive_forces(u, m.nodeA, m.nodeB, m.coh_n, m.coh_t, m.weight, m.kn, m.ks,
-                                                             m.tn0, m.ts0, m.gI, m.gII, m.damage, m.dn, m.ds,
-                                                             m.owned_point, f))
-        print(f"cohesive  {cohesive:8.2f} ms")
-    print(f"drift+kick{median_ms(lambda: (kernels.drift(m.advanced, u, v, du, 1e-12), kernels.kick(m.advanced, f, f, f, du, inv, v, vn, 1e-12))):8.2f} ms")
-    print(f"zeros     {median_ms(lambda: np.zeros((m.nnodes, 2))):8.2f} ms")
+        damage = m.damage.copy()
+        edges = median_s(lambda: kernels.cohesive_forces(
+            u, m.edges_now, m.nodeA, m.nodeB, m.coh_n, m.coh_t, m.coh_length, m.corotational, m.coh_stiffness,
+            m.coh_law, m.law_table, damage, m.dn, m.ds, m.coh_owned, m.init_mode, m.point_force, m.couple))
+        print(f"edge pass   {1e3 * edges:8.2f} ms  {1e9 * edges / m.ncoh:6.1f} ns per edge")
+        cells = median_s(lambda: kernels.cell_forces(u, m.cells_now, m.grad, m.area, m.lam, m.mu, m.corotational,
+                                                     m.slot, m.side, m.point_force, m.couple, f))
+    else:
+        cells = median_s(lambda: kernels.bulk_forces(u, m.cell_nodes, m.cells_now, m.grad, m.area, m.lam, m.mu,
+                                                     m.corotational, f))
+    print(f"cell pass   {1e3 * cells:8.2f} ms  {1e9 * cells / ncell:6.1f} ns per cell")
+    nodes = median_s(lambda: (kernels.drift(m.advanced, u, v, du, 1e-12),
+                              kernels.kick(m.advanced, f, f, f, du, inv, v, vn, 1e-12)))
+    print(f"drift+kick  {1e3 * nodes:8.2f} ms  {1e9 * nodes / len(m.advanced):6.1f} ns per node")
+    print(f"zeros       {1e3 * median_s(lambda: np.zeros((m.nnodes, 2))):8.2f} ms")
 
 
 if __name__ == "__main__":

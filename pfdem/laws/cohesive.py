@@ -46,12 +46,15 @@ F8 = "float64"
 
 
 @njit(cache=True, inline="always")
-def damage_scalar(dn, ds, damage, kn, ks, tn0, ts0, gI, gII):
-    """Damage after separations (dn, ds) at one point, given the damage before."""
+def initiation_ratio(dn, ds, kn, ks, tn0, ts0):
+    """r = max(K_n <d_n> / t_n0, K_s |d_s| / t_s0): damage can grow only where r > 1."""
+    return max(kn * max(dn, 0.0) / tn0, ks * abs(ds) / ts0)
+
+
+@njit(cache=True, inline="always")
+def damage_from_ratio(dn, ds, ratio, damage, kn, ks, gI, gII):
+    """Damage after separations (dn, ds) beyond initiation (ratio > 1), given the damage before."""
     dnp = max(dn, 0.0)
-    ratio = max(kn * dnp / tn0, ks * abs(ds) / ts0)
-    if ratio <= 1.0:
-        return damage
     dm = math.sqrt(dnp * dnp + ds * ds)
     en, es = kn * dnp * dnp, ks * ds * ds
     ke = (en + es) / (dm * dm)
@@ -60,6 +63,15 @@ def damage_scalar(dn, ds, damage, kn, ks, tn0, ts0, gI, gII):
     dmf = 2.0 * gc / (ke * dm0)
     trial = min(max(dmf * (dm - dm0) / (dm * (dmf - dm0)), 0.0), 1.0)
     return max(damage, trial)
+
+
+@njit(cache=True, inline="always")
+def damage_scalar(dn, ds, damage, kn, ks, tn0, ts0, gI, gII):
+    """Damage after separations (dn, ds) at one point, given the damage before."""
+    ratio = initiation_ratio(dn, ds, kn, ks, tn0, ts0)
+    if ratio <= 1.0:
+        return damage
+    return damage_from_ratio(dn, ds, ratio, damage, kn, ks, gI, gII)
 
 
 @njit(cache=True, inline="always")

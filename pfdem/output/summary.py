@@ -21,6 +21,7 @@ def write_summary(out: Path, sim, mesh, comm, wall_time: float, stepping_time_s:
     # The time loop's split (s, the slowest rank per phase) and the peak resident memory (MB, the
     # largest rank): what `pfdem bench speed` reports.
     timing = {k: comm.allreduce(v, op=MPI.MAX) for k, v in sim.clock.items()}
+    skipped = comm.allreduce(sim.active.skipped_cell_steps)
     peak_mb = comm.allreduce(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0, op=MPI.MAX)
     if comm.rank != 0:
         return {}
@@ -43,6 +44,9 @@ def write_summary(out: Path, sim, mesh, comm, wall_time: float, stepping_time_s:
         "wall_time_s": wall_time,
         "stepping_time_s": stepping_time_s,
         "cell_steps_per_s": cells * steps / max(stepping_time_s, 1e-12),
+        # Cell passes the active set skipped (cells at rest), as a share of cells x steps.
+        "active_set": {"enabled": sim.scene.solver.active_set,
+                       "skipped_cell_steps_fraction": skipped / max(cells * (steps + 1), 1)},
         "fracture": fracture,
         "zones": zones,
         "energy": {"external_work": w, "dissipated": d, "kinetic": k, "strain": u, "cohesive_elastic": c,

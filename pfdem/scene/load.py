@@ -182,6 +182,10 @@ def convert(hint: Any, value: Any, where: str) -> Any:
         if not (isinstance(value, list) and all(isinstance(x, str) for x in value)):
             raise SceneError(f"{where} = {show(value)}: expected an array of strings")
         return list(value)
+    if hint is bool:
+        if not isinstance(value, bool):
+            raise SceneError(f"{where} = {show(value)}: expected true or false")
+        return value
     if hint is float:
         if not is_number(value):
             raise SceneError(f"{where} = {show(value)}: expected a number")

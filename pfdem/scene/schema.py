@@ -46,6 +46,10 @@ def positive_pair() -> Check:
     return Check("two numbers > 0", lambda v: all(x > 0 for x in v))
 
 
+def boolean() -> Check:
+    return Check("true or false", lambda v: isinstance(v, bool))
+
+
 ANY = Check("any value of the right type", lambda v: True)
 
 
@@ -142,6 +146,7 @@ class Solver:
                           "bulk kinematics of the triangles (and frame of the cohesive edges)")
     time_step: str = key("fixed", one_of("fixed", "adaptive"),
                          "fixed: one step from the start; adaptive: re-estimated as edges break and contact starts")
+    active_set: bool = key(True, boolean(), "compute only the cells and edges the wave has reached (exact: same results)")
 
 
 @dataclass

@@ -1,11 +1,14 @@
-"""Compiled (numba) time-stepping kernels: one pass over the cells, one over the cohesive edges.
+"""Compiled (numba) time-stepping kernels: a pass over the cohesive edges, then one over the cells.
 
-They compute exactly the equations of :mod:`pfdem.laws` (the co-rotational CST bulk of
+They compute exactly the equations of :mod:`pfdem.laws` (the co-rotational CST of
 ``laws.elasticity``, whose numpy form the tests compare them with, and the cohesive law
-itself, whose scalar ufuncs they call), fused so that each node's force is gathered,
-computed and scattered without temporary arrays. Loops run in the given order
-(serial-id order), so every node sums its forces in the same order on any number of
-ranks.
+itself, whose scalar functions they inline). With a node per cell corner (intrinsic
+cohesive edges), the edge pass leaves each integration point's force in a per-point
+array, and the cell pass assigns every node its bulk force plus the forces of its (at
+most two) integration points, read through a fixed per-node slot table. No force is
+scattered, so the passes can run over the edges and cells in any order (and over any
+subset, the active set), while each node still sums the same terms in the same order on
+any number of ranks: results agree to the last bit.
 """
 
 from __future__ import annotations
@@ -15,49 +18,69 @@ import math
 import numpy as np
 from numba import njit
 
-from pfdem.laws.cohesive import damage_scalar, normal_scalar, shear_scalar
+from pfdem.laws.cohesive import damage_from_ratio, initiation_ratio, normal_scalar, shear_scalar
 from pfdem.laws.contact import barycentric, friction_force, overlap
 
 
-@njit(cache=True)
-def bulk_forces(u, X, cell_nodes, cells, grad, area, lam, mu, corotational, f):
-    """f_i -= A P grad N_i for each listed cell (CST, plane-strain Hooke's law).
+#: Compiled as numpy does (no ZeroDivisionError checks): every division in these kernels is by
+#: a quantity that the setup keeps nonzero (areas, lengths, strengths, masses).
+FAST = dict(cache=True, error_model="numpy")
 
-    Co-rotational: F = sum_i x_i (x) grad N_i with x = X + u, R(theta) its polar rotation,
-    theta = atan2(F_10 - F_01, F_00 + F_11), Biot strain e = R^T F - I, s = D e and
-    P = R s (the first Piola stress of e for an isotropic law): exact under any rigid
-    rotation, the small-strain CST for small ones. Otherwise (``corotational`` False,
-    used for damping forces K v) the linear small-strain CST of u.
+
+@njit(inline="always", **FAST)
+def first_piola(h00, h01, h10, h11, lam, mu, corotational):
+    """First Piola stress P of a CST from its displacement gradient H = sum_i u_i (x) grad N_i.
+
+    Co-rotational: F = I + H, R(theta) its polar rotation with cos theta = a / r,
+    sin theta = b / r (a = F_00 + F_11, b = F_10 - F_01, r = sqrt(a^2 + b^2)), Biot strain
+    e = R^T F - I, s = D e (plane-strain Hooke) and P = R s: exact under any rigid rotation,
+    the small-strain CST for small ones. Written in H, with cos theta - 1 = -b^2 / ((a + r) r),
+    so that no reference position enters and H = 0 gives P = 0 exactly (a cell at rest is
+    at rest to the last bit, which the active set relies on); past a quarter turn (a <= 0)
+    cos theta - 1 is formed directly, where it does not cancel. Otherwise the linear
+    small-strain CST, e = sym(H).
     """
+    if corotational:
+        a = 2.0 + h00 + h11
+        b = h10 - h01
+        r = math.sqrt(a * a + b * b)
+        cs, sn = a / r, b / r
+        # cos theta - 1 without cancellation: near theta = 0 from b^2, past a quarter turn directly.
+        cm1 = -b * b / ((a + r) * r) if a > 0.0 else cs - 1.0
+        exx = cm1 + cs * h00 + sn * h10
+        eyy = cm1 + cs * h11 - sn * h01
+        gxy = cs * (h01 + h10) + sn * (h11 - h00)
+    else:
+        cs, sn = 1.0, 0.0
+        exx, eyy, gxy = h00, h11, h01 + h10
+    m2 = lam + 2.0 * mu
+    sxx = m2 * exx + lam * eyy
+    syy = lam * exx + m2 * eyy
+    sxy = mu * gxy
+    return cs * sxx - sn * sxy, cs * sxy - sn * syy, sn * sxx + cs * sxy, sn * sxy + cs * syy
+
+
+@njit(inline="always", **FAST)
+def _gradient(u, nodes, g):
+    """H = sum_i u_i (x) grad N_i of one cell (nodes: its three node ids, g: its (3, 2) gradients)."""
+    h00 = h01 = h10 = h11 = 0.0
+    for i in range(3):
+        n = nodes[i]
+        h00 += u[n, 0] * g[i, 0]
+        h01 += u[n, 0] * g[i, 1]
+        h10 += u[n, 1] * g[i, 0]
+        h11 += u[n, 1] * g[i, 1]
+    return h00, h01, h10, h11
+
+
+@njit(**FAST)
+def bulk_forces(u, cell_nodes, cells, grad, area, lam, mu, corotational, f):
+    """f_i -= A P grad N_i for each listed cell (CST, plane strain, P from :func:`first_piola`),
+    scattered into f: the kernel of a mesh whose cells share nodes (``interfaces.model = "none"``)
+    and of the damping forces K v (``corotational`` False)."""
     for c in cells:
-        if corotational:
-            f00 = f01 = f10 = f11 = 0.0
-            for i in range(3):
-                n = cell_nodes[c, i]
-                x0, x1 = X[n, 0] + u[n, 0], X[n, 1] + u[n, 1]
-                f00 += x0 * grad[c, i, 0]
-                f01 += x0 * grad[c, i, 1]
-                f10 += x1 * grad[c, i, 0]
-                f11 += x1 * grad[c, i, 1]
-            theta = np.arctan2(f10 - f01, f00 + f11)
-            cs, sn = np.cos(theta), np.sin(theta)
-            exx = cs * f00 + sn * f10 - 1.0
-            eyy = -sn * f01 + cs * f11 - 1.0
-            gxy = (cs * f01 + sn * f11) + (-sn * f00 + cs * f10)
-        else:
-            cs, sn = 1.0, 0.0
-            exx = eyy = gxy = 0.0
-            for i in range(3):
-                n = cell_nodes[c, i]
-                exx += grad[c, i, 0] * u[n, 0]
-                eyy += grad[c, i, 1] * u[n, 1]
-                gxy += grad[c, i, 1] * u[n, 0] + grad[c, i, 0] * u[n, 1]
-        m2 = lam[c] + 2.0 * mu[c]
-        sxx = m2 * exx + lam[c] * eyy
-        syy = lam[c] * exx + m2 * eyy
-        sxy = mu[c] * gxy
-        p00, p01 = cs * sxx - sn * sxy, cs * sxy - sn * syy
-        p10, p11 = sn * sxx + cs * sxy, sn * sxy + cs * syy
+        h00, h01, h10, h11 = _gradient(u, cell_nodes[c], grad[c])
+        p00, p01, p10, p11 = first_piola(h00, h01, h10, h11, lam[c], mu[c], corotational)
         a = area[c]
         for i in range(3):
             n = cell_nodes[c, i]
@@ -65,47 +88,101 @@ def bulk_forces(u, X, cell_nodes, cells, grad, area, lam, mu, corotational, f):
             f[n, 1] -= a * (p10 * grad[c, i, 0] + p11 * grad[c, i, 1])
 
 
-@njit(cache=True)
-def cohesive_forces(u, X, active, node_a, node_b, normal, tangent, current_frame, weight, kn, ks, tn0, ts0, gI, gII,
-                    damage, dn, ds, owned_point, init_mode, f):
-    """Damage update, tractions and forces at the two end points of the active cohesive edges.
+@njit(inline="always", **FAST)
+def _edge_share(n, slot, side, point_force, couple):
+    """The cohesive force on node n: over its (at most two) integration points k = 2 e + p,
+    side * T_k + (+1 at p = 0, -1 at p = 1) * Q_e, slot by slot (a fixed order on any rank)."""
+    fx = fy = 0.0
+    for s in range(2):
+        k = slot[n, s]
+        if k >= 0:
+            sp = 1.0 - 2.0 * (k & 1)
+            fx += side[n, s] * point_force[k, 0] + sp * couple[k >> 1, 0]
+            fy += side[n, s] * point_force[k, 1] + sp * couple[k >> 1, 1]
+    return fx, fy
 
-    d = u_B - u_A, d_n = d.n, d_s = d.t; f_A += w (t_n n + t_s t), f_B -= the same.
-    The frame (n, t) is the reference one, or with ``current_frame`` the edge's current
-    mid-line m = ((x_A + x_B)_q - (x_A + x_B)_p) / 2, t = m / |m|, n turned from it as
-    in the reference (a rigid rotation of both faces changes no separation). The frame
-    then depends on the nodes too, and the forces stay the exact gradient of the edge's
-    energy Psi = sum w psi(d_n, d_s) by adding the frame's share, from dt = n (n.dm)/|m|
-    and dn = -t (n.dm)/|m|: with Q = sum_points (T_s d_n - T_n d_s) / |m| (T = w t, the
-    point forces), f = -Q n/2 on both nodes at q and +Q n/2 on both at p. (Q = 0 for an
-    undamaged edge with K_n = K_s; it is the couple that keeps angular momentum.)
-    ``dn``, ``ds`` hold the previous separations on entry and the new ones on return.
-    Returns the energy dissipated by owned points, sum w psi_0 dD (psi_0 at the mean of
-    the old and new separations), how many edges became fully damaged (D = 1 at both
-    points) in this call, and how many are fully damaged and open (d_n >= 0 at both
-    points too: ready to leave the kernel). When a point's damage first starts,
-    ``init_mode`` records which MAXS term reached 1: 0 tensile (K_n <d_n> / t_n0 the
-    larger), 1 shear.
+
+@njit(**FAST)
+def cell_forces(u, cells, grad, area, lam, mu, corotational, slot, side, point_force, couple, f):
+    """Internal force of every node of the listed cells of a mesh with a node per cell corner
+    (node 3c + i): f = -A P grad N_i (the bulk, :func:`first_piola`) plus the forces of its
+    cohesive integration points (:func:`cohesive_forces` leaves them per point). Each node
+    belongs to one cell, so f is assigned, not accumulated: no zeroing, no scatter."""
+    for c in cells:
+        base = 3 * c
+        h00 = h01 = h10 = h11 = 0.0
+        for i in range(3):
+            n = base + i
+            h00 += u[n, 0] * grad[c, i, 0]
+            h01 += u[n, 0] * grad[c, i, 1]
+            h10 += u[n, 1] * grad[c, i, 0]
+            h11 += u[n, 1] * grad[c, i, 1]
+        p00, p01, p10, p11 = first_piola(h00, h01, h10, h11, lam[c], mu[c], corotational)
+        a = area[c]
+        for i in range(3):
+            n = base + i
+            cx, cy = _edge_share(n, slot, side, point_force, couple)
+            f[n, 0] = cx - a * (p00 * grad[c, i, 0] + p01 * grad[c, i, 1])
+            f[n, 1] = cy - a * (p10 * grad[c, i, 0] + p11 * grad[c, i, 1])
+
+
+@njit(**FAST)
+def gather_edge_forces(nodes, slot, side, point_force, couple, f):
+    """f_n += the cohesive force on each listed node (:func:`_edge_share`)."""
+    for n in nodes:
+        cx, cy = _edge_share(n, slot, side, point_force, couple)
+        f[n, 0] += cx
+        f[n, 1] += cy
+
+
+@njit(**FAST)
+def cohesive_forces(u, active, node_a, node_b, normal, tangent, length, current_frame, stiffness, law, table,
+                    damage, dn, ds, owned, init_mode, point_force, couple):
+    """Damage update and forces of the listed cohesive edges, left per integration point.
+
+    Points at the two end nodes (p = 0, 1), weight w = L / 2; d = u_B - u_A, d_n = d.n,
+    d_s = d.t; the point force on A is T = w (t_n n + t_s t) (-T on B), stored in
+    ``point_force[2 e + p]``. The frame (n, t) is the reference one, or with
+    ``current_frame`` the edge's current mid-line m = L t_0 + ((u_A + u_B)_1 - (u_A + u_B)_0) / 2,
+    t = m / |m|, n turned from it as in the reference (a rigid rotation of both faces changes
+    no separation). The forces stay the exact gradient of the edge's energy Psi = sum w psi
+    by adding the frame's share, from dt = n (n.dm)/|m| and dn = -t (n.dm)/|m|: with
+    Q = sum_p (T_s d_n - T_n d_s) / |m| = sum_p w d_n d_s (K_s (1 - D) - K_n (1 - D [d_n > 0])) / |m|
+    (zero for an undamaged edge with K_n = K_s), the couple -Q n / 2 acts on both nodes at p = 1
+    and +Q n / 2 on both at p = 0; ``couple[e]`` holds +Q n / 2. Per edge: penalties
+    ``stiffness[e] = (K_n, K_s)``, law ``table[law[e]] = (t_n0, t_s0, G_I, G_II)``.
+
+    ``dn``, ``ds`` hold the previous separations on entry and the new ones on return. Points
+    below initiation (:func:`pfdem.laws.cohesive.initiation_ratio` <= 1) keep their damage and
+    skip the softening path. Returns the energy dissipated by owned edges, sum w psi_0 dD
+    (psi_0 at the mean of the old and new separations), how many edges became fully damaged
+    (D = 1 at both points) in this call, and how many are fully damaged and open (d_n >= 0 at
+    both points too: ready to leave the kernel). When a point's damage first starts,
+    ``init_mode`` records which MAXS term reached 1: 0 tensile, 1 shear.
     """
     dissipated = 0.0
     became_full = 0
     released = 0
     for e in active:
         was_full = damage[2 * e] >= 1.0 and damage[2 * e + 1] >= 1.0
-        length = 1.0
+        a0, a1, b0, b1 = node_a[e, 0], node_a[e, 1], node_b[e, 0], node_b[e, 1]
         nx, ny = normal[e, 0], normal[e, 1]
         tx, ty = tangent[e, 0], tangent[e, 1]
+        w = 0.5 * length[e]
+        inv_len = 0.0
         if current_frame:
-            a0, a1, b0, b1 = node_a[e, 0], node_a[e, 1], node_b[e, 0], node_b[e, 1]
-            mx = 0.5 * (X[a1, 0] + u[a1, 0] + X[b1, 0] + u[b1, 0] - X[a0, 0] - u[a0, 0] - X[b0, 0] - u[b0, 0])
-            my = 0.5 * (X[a1, 1] + u[a1, 1] + X[b1, 1] + u[b1, 1] - X[a0, 1] - u[a0, 1] - X[b0, 1] - u[b0, 1])
+            mx = length[e] * tx + 0.5 * (u[a1, 0] + u[b1, 0] - u[a0, 0] - u[b0, 0])
+            my = length[e] * ty + 0.5 * (u[a1, 1] + u[b1, 1] - u[a0, 1] - u[b0, 1])
             side = nx * ty - ny * tx  # +1 when n = (t_y, -t_x)
-            length = np.sqrt(mx * mx + my * my)
-            tx, ty = mx / length, my / length
+            inv_len = 1.0 / math.sqrt(mx * mx + my * my)
+            tx, ty = mx * inv_len, my * inv_len
             nx, ny = side * ty, -side * tx
+        kn, ks = stiffness[e, 0], stiffness[e, 1]
+        row = law[e]
+        tn0, ts0, gI, gII = table[row, 0], table[row, 1], table[row, 2], table[row, 3]
         full = True
         opened = True
-        couple = 0.0
+        q = 0.0
         for p in range(2):
             k = 2 * e + p
             a, b = node_a[e, p], node_b[e, p]
@@ -114,33 +191,32 @@ def cohesive_forces(u, X, active, node_a, node_b, normal, tangent, current_frame
             new_n = jx * nx + jy * ny
             new_s = jx * tx + jy * ty
             before = damage[k]
-            after = damage_scalar(new_n, new_s, before, kn[k], ks[k], tn0[k], ts0[k], gI[k], gII[k])
-            if before == 0.0 and after > 0.0:
-                init_mode[k] = 0 if kn[k] * max(new_n, 0.0) / tn0[k] >= ks[k] * abs(new_s) / ts0[k] else 1
-            if after > before and owned_point[k]:
-                old_n = max(dn[k], 0.0)
-                cur_n = max(new_n, 0.0)
-                psi0 = 0.25 * (kn[k] * (old_n * old_n + cur_n * cur_n) + ks[k] * (ds[k] * ds[k] + new_s * new_s))
-                dissipated += weight[k] * psi0 * (after - before)
-            damage[k] = after
+            after = before
+            ratio = initiation_ratio(new_n, new_s, kn, ks, tn0, ts0)
+            if ratio > 1.0:
+                after = damage_from_ratio(new_n, new_s, ratio, before, kn, ks, gI, gII)
+                if before == 0.0 and after > 0.0:
+                    init_mode[k] = 0 if kn * max(new_n, 0.0) / tn0 >= ks * abs(new_s) / ts0 else 1
+                if after > before:
+                    if owned[e]:
+                        old_n = max(dn[k], 0.0)
+                        cur_n = max(new_n, 0.0)
+                        psi0 = 0.25 * (kn * (old_n * old_n + cur_n * cur_n) + ks * (ds[k] * ds[k] + new_s * new_s))
+                        dissipated += w * psi0 * (after - before)
+                    damage[k] = after
             dn[k], ds[k] = new_n, new_s
             full = full and after >= 1.0
             opened = opened and new_n >= 0.0
-            tn = normal_scalar(new_n, after, kn[k]) * weight[k]
-            ts = shear_scalar(new_s, after, ks[k]) * weight[k]
-            fx = tn * nx + ts * tx
-            fy = tn * ny + ts * ty
-            f[a, 0] += fx
-            f[a, 1] += fy
-            f[b, 0] -= fx
-            f[b, 1] -= fy
-            couple += ts * new_n - tn * new_s
-        if current_frame and couple != 0.0:
-            qx, qy = 0.5 * couple / length * nx, 0.5 * couple / length * ny
-            for p, sign in ((0, 1.0), (1, -1.0)):
-                for node in (node_a[e, p], node_b[e, p]):
-                    f[node, 0] += sign * qx
-                    f[node, 1] += sign * qy
+            tn = normal_scalar(new_n, after, kn) * w
+            ts = shear_scalar(new_s, after, ks) * w
+            point_force[k, 0] = tn * nx + ts * tx
+            point_force[k, 1] = tn * ny + ts * ty
+            if current_frame:
+                open_n = kn * (1.0 - after) if new_n > 0.0 else kn
+                q += w * new_n * new_s * (ks * (1.0 - after) - open_n)
+        q *= 0.5 * inv_len
+        couple[e, 0] = q * nx
+        couple[e, 1] = q * ny
         if full and not was_full:
             became_full += 1
         if full and opened:
@@ -148,7 +224,7 @@ def cohesive_forces(u, X, active, node_a, node_b, normal, tangent, current_frame
     return dissipated, became_full, released
 
 
-@njit(cache=True)
+@njit(**FAST)
 def contact_forces(u, X, du, pair_a, pair_b, pair_bond, bond_active, pair_kappa, cell_nodes, advanced, counted,
                    trusted, mass, mu, dt, f):
     """Overlap-area penalty contact between triangles (the equations of
@@ -231,26 +307,32 @@ def contact_forces(u, X, du, pair_a, pair_b, pair_bond, bond_active, pair_kappa,
 
 
 def warm_up() -> None:
-    """Compile (or load from the cache) the kernels on a tiny problem."""
+    """Compile (or load from the cache) the kernels that first run inside the time loop (damping,
+    contact) on a tiny problem; the force kernels first run at step 0, before the loop's clock."""
     u = np.zeros((6, 2))
     f = np.zeros((6, 2))
     nodes = np.arange(6).reshape(2, 3)
     grad = np.ones((2, 3, 2))
     one = np.ones(2)
-    bulk_forces(u, u, nodes, np.arange(2), grad, one, one, one, True, f)
-    bulk_forces(u, u, nodes, np.arange(2), grad, one, one, one, False, f)
-    ab = np.array([[0, 1]])
-    four = np.ones(2)
-    for current in (False, True):
-        cohesive_forces(u, np.arange(12.0).reshape(6, 2), np.zeros(1, np.int64), ab, ab + 3, np.ones((1, 2)), np.ones((1, 2)), current, four,
-                        four, four, four, four, four, four, np.zeros(2), np.zeros(2), np.zeros(2), np.ones(2, np.bool_),
-                        np.full(2, -1, np.int8), f)
+    bulk_forces(u, nodes, np.arange(2), grad, one, one, one, False, f)
     none = np.zeros(0, np.int64)
     contact_forces(u, np.arange(12.0).reshape(6, 2), u, none, none, none, np.ones(0, np.bool_), np.ones(0), nodes,
                    np.ones(6, np.bool_), np.ones(0, np.bool_), np.ones(0, np.bool_), np.ones(6), 0.5, 1.0, f)
 
 
-@njit(cache=True)
+@njit(**FAST)
+def select(index, mask):
+    """index[mask[index]] in one pass."""
+    out = np.empty(len(index), index.dtype)
+    k = 0
+    for i in index:
+        if mask[i]:
+            out[k] = i
+            k += 1
+    return out[:k]
+
+
+@njit(**FAST)
 def drift(nodes, u, v_half, du, dt):
     """du = dt v_{n+1/2},  u_{n+1} = u_n + du  on the advanced nodes."""
     for i in nodes:
@@ -259,21 +341,30 @@ def drift(nodes, u, v_half, du, dt):
             u[i, d] += du[i, d]
 
 
-@njit(cache=True)
-def kick(nodes, f_int, f_ext, f_ext_old, du, inv_mass, v_half, v_now, dt):
-    """a = (f_int + f_ext)/m,  v_{n+1} = v_{n+1/2} + dt/2 a,  v_{n+3/2} = v_{n+1/2} + dt a;
-    returns the external work of the step, sum (f_ext_n + f_ext_{n+1})/2 . du."""
-    work = 0.0
+@njit(**FAST)
+def kick(nodes, f, inv_mass, v_half, v_now, dt):
+    """a = f / m,  v_{n+1} = v_{n+1/2} + dt/2 a,  v_{n+3/2} = v_{n+1/2} + dt a  (f: every force on the node)."""
     for i in nodes:
         for d in range(2):
-            work += 0.5 * (f_ext_old[i, d] + f_ext[i, d]) * du[i, d]
-            a = (f_int[i, d] + f_ext[i, d]) * inv_mass[i]
+            a = f[i, d] * inv_mass[i]
             v_now[i, d] = v_half[i, d] + 0.5 * dt * a
             v_half[i, d] += dt * a
+
+
+@njit(**FAST)
+def wall_work(hole_nodes, counted, ext_old, ext, du):
+    """The external work of one step on the wall, sum (F_n + F_{n+1})/2 . du over the counted
+    (edge, node) entries, F the per-edge nodal forces of :func:`wall_pressure`."""
+    work = 0.0
+    for e in range(hole_nodes.shape[0]):
+        for j in range(2):
+            if counted[e, j]:
+                n = hole_nodes[e, j]
+                work += 0.5 * ((ext_old[e, j, 0] + ext[e, j, 0]) * du[n, 0] + (ext_old[e, j, 1] + ext[e, j, 1]) * du[n, 1])
     return work
 
 
-@njit(cache=True)
+@njit(**FAST)
 def hole_area_units(u, X, hole_nodes, counted, cx, cy, unit):
     """The borehole area in integer units of ``unit``: sum over counted wall edges a->b of
     round(-1/2 (x_a y_b - x_b y_a) / unit), coordinates about the centre (an exact sum)."""
@@ -288,14 +379,17 @@ def hole_area_units(u, X, hole_nodes, counted, cx, cy, unit):
     return total
 
 
-@njit(cache=True)
-def wall_pressure(u, X, hole_nodes, p, f):
-    """Pressure p normal to the current wall: each node of edge a->b gets -(p/2)(dy, -dx)."""
+@njit(**FAST)
+def wall_pressure(u, X, hole_nodes, p, f, ext):
+    """Pressure p normal to the current wall: each node of edge a->b gets -(p/2)(dy, -dx), added
+    to f and kept per (edge, node) in ``ext`` for the work."""
     for e in range(hole_nodes.shape[0]):
         a, b = hole_nodes[e, 0], hole_nodes[e, 1]
         dx = X[b, 0] + u[b, 0] - X[a, 0] - u[a, 0]
         dy = X[b, 1] + u[b, 1] - X[a, 1] - u[a, 1]
         fx, fy = -0.5 * p * dy, 0.5 * p * dx
+        ext[e, 0, 0] = ext[e, 1, 0] = fx
+        ext[e, 0, 1] = ext[e, 1, 1] = fy
         f[a, 0] += fx
         f[a, 1] += fy
         f[b, 0] += fx

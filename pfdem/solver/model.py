@@ -50,6 +50,31 @@ def cell_materials(scene, part):
     return e, nu, rho
 
 
+def cohesive_slots(node_a, node_b, edge_id, nnodes: int):
+    """The per-node table the cell pass reads its cohesive forces through.
+
+    Point k = 2 e + p of edge e acts with +T_k on node_a[e, p] and -T_k on node_b[e, p]. A node
+    (one cell's corner) carries at most two points, one on each of its cell's edges at that
+    corner. ``slot[n]`` lists them (-1 for none) by increasing serial edge id, so that the sum
+    has the same order on any number of ranks; ``side[n]`` is +1 (A) or -1 (B).
+    """
+    npts = node_a.size
+    nodes = np.concatenate([node_a.ravel(), node_b.ravel()])
+    points = np.concatenate([np.arange(npts), np.arange(npts)])
+    sides = np.repeat(np.array([1, -1], np.int8), npts)
+    order = np.lexsort((points % 2, edge_id[points // 2], nodes))
+    nodes, points, sides = nodes[order], points[order], sides[order]
+    first = np.searchsorted(nodes, nodes)  # nodes is sorted: the start of each node's run
+    rank = np.arange(len(nodes)) - first
+    if len(rank) and rank.max() > 1:
+        raise RuntimeError("a node carries more than two cohesive integration points")
+    slot = np.full((nnodes, 2), -1, np.int32)
+    side = np.zeros((nnodes, 2), np.int8)
+    slot[nodes, rank] = points
+    side[nodes, rank] = sides
+    return slot, side
+
+
 class Model:
     """Arrays and kernels of one rank; see the module docstring for the layout."""
 
@@ -81,10 +106,13 @@ class Model:
                                 np.repeat(self.rho[self.bulk_cells] * self.area[self.bulk_cells] / 3, 3), minlength=self.nnodes)
         self._setup_cohesive(scene, part)
         self._setup_borehole(part, g)
+        self._edge_mask = None
+        self.compute_only(self.bulk_cells, None)
 
     # ------------------------------------------------------------ cohesive edges
     def _setup_cohesive(self, scene, part):
         self.ncoh = 0
+        self.coh_active = np.zeros(0, np.int64)
         if not self.intrinsic:
             return
         inner = np.flatnonzero(np.isin(part.edge_kind, (INTRAGRANULAR, GRAIN_BOUNDARY)))
@@ -118,39 +146,51 @@ class Model:
         self.coh_t, self.coh_n = t, n
         self.coh_mid = 0.5 * (xp + xq)
         self.ncoh = len(edges)
-        # Parameters per edge, then per integration point (2 per edge).
+        # Parameters per edge: penalties (K_n, K_s), and a row of the law table (t_n0, t_s0, G_I, G_II)
+        # per kind (0 intragranular, 1 grain boundary).
         it = scene.interfaces
         e_edge = np.minimum(self.E[ca], self.E[cb])
-        kn = np.empty(self.ncoh)
-        ks = np.empty(self.ncoh)
-        tn0 = np.empty(self.ncoh)
-        ts0 = np.empty(self.ncoh)
-        gI = np.empty(self.ncoh)
-        gII = np.empty(self.ncoh)
+        self.coh_stiffness = np.empty((self.ncoh, 2))
+        self.coh_law = (self.coh_kind == GRAIN_BOUNDARY).astype(np.int8)
+        self.law_table = np.empty((2, 4))
         self.coh_raised = np.zeros(self.ncoh, bool)
-        for kind, p in ((INTRAGRANULAR, it.intragranular), (GRAIN_BOUNDARY, it.grain_boundary)):
-            sel = self.coh_kind == kind
+        for row, p in enumerate((it.intragranular, it.grain_boundary)):
+            sel = self.coh_law == row
             penalty = it.stiffness_factor * e_edge[sel] / self.coh_length[sel]
             base_n = p.normal_stiffness if p.normal_stiffness is not None else penalty
             base_s = p.shear_stiffness if p.shear_stiffness is not None else penalty
             gmin = min(p.mode_I_energy, p.mode_II_energy)
-            kn[sel] = law.consistent_stiffness(base_n, p.tensile_strength, gmin)
-            ks[sel] = law.consistent_stiffness(base_s, p.shear_strength, gmin)
-            self.coh_raised[sel] = (kn[sel] > base_n) | (ks[sel] > base_s)
-            tn0[sel], ts0[sel], gI[sel], gII[sel] = p.tensile_strength, p.shear_strength, p.mode_I_energy, p.mode_II_energy
-        self.kn, self.ks = np.repeat(kn, 2), np.repeat(ks, 2)
-        self.tn0, self.ts0 = np.repeat(tn0, 2), np.repeat(ts0, 2)
-        self.gI, self.gII = np.repeat(gI, 2), np.repeat(gII, 2)
-        self.weight = np.repeat(self.coh_length / 2, 2)
+            kn = law.consistent_stiffness(base_n, p.tensile_strength, gmin)
+            ks = law.consistent_stiffness(base_s, p.shear_strength, gmin)
+            self.coh_stiffness[sel] = np.stack(np.broadcast_arrays(kn, ks), axis=1) if sel.any() else 0.0
+            self.coh_raised[sel] = (kn > base_n) | (ks > base_s)
+            self.law_table[row] = p.tensile_strength, p.shear_strength, p.mode_I_energy, p.mode_II_energy
+        # State per integration point (2 per edge: k = 2 e + p).
         self.damage = np.zeros(2 * self.ncoh)
         self.dn = np.zeros(2 * self.ncoh)  # separations at the last force evaluation
         self.ds = np.zeros(2 * self.ncoh)
-        self.owned_point = np.repeat(self.coh_owned, 2)
-        #: Edges still in the cohesive kernel; released edges (see release_edges) leave it.
-        self.coh_active = np.arange(self.ncoh, dtype=np.int64)
-        self.coh_full = np.zeros(self.ncoh, bool)  # fully damaged (D = 1 at both points)
         self.init_mode = np.full(2 * self.ncoh, -1, np.int8)  # per point: 0 tensile, 1 shear initiation
+        self.point_force = np.zeros((2 * self.ncoh, 2))  # force of point k on its A node (-it on B)
+        self.couple = np.zeros((self.ncoh, 2))  # the frame's couple +Q n / 2 (see kernels.cohesive_forces)
+        self.slot, self.side = cohesive_slots(self.nodeA, self.nodeB, self.coh_id, self.nnodes)
+        #: Edges still in the cohesive kernel; released edges (see release_edges) leave it. Kept in
+        #: the order of their first cell, so that the edge pass walks the nodes nearly in memory order.
+        self.coh_active = np.argsort(self.coh_cells.min(1), kind="stable").astype(np.int64)
+        self.coh_full = np.zeros(self.ncoh, bool)  # fully damaged (D = 1 at both points)
         self.failure_time = np.full(self.ncoh, np.nan)  # s, when the edge became fully damaged
+
+    # Per-point views of the per-edge parameters (2 points per edge), for the numpy energies.
+    @property
+    def kn(self):
+        return np.repeat(self.coh_stiffness[:, 0], 2)
+
+    @property
+    def ks(self):
+        return np.repeat(self.coh_stiffness[:, 1], 2)
+
+    @property
+    def weight(self):
+        return np.repeat(self.coh_length / 2, 2)
 
     def _local_vertex(self, cells, vertex):
         """Which of its three vertices (0, 1, 2) each cell has at the given serial vertex."""
@@ -168,21 +208,48 @@ class Model:
         return dn, ds
 
     def internal_forces(self, u, f):
-        """Add the bulk and cohesive forces at displacements u to f (compiled kernels); update the
-        damage. Returns the energy dissipated by this step's damage growth on owned edges, the
-        number of edges that became fully damaged and the number now fully damaged and open."""
+        """Set f to the bulk and cohesive forces at displacements u on the nodes this rank advances
+        (compiled kernels) and update the damage; with an active set (pfdem.solver.active) only
+        its cells and edges are computed, the others being at rest (their forces are zero).
+        Returns the energy dissipated by this step's damage growth on owned edges, the number of
+        edges that became fully damaged and the number now fully damaged and open."""
         t0 = time.perf_counter()
-        kernels.bulk_forces(u, self.X, self.cell_nodes, self.bulk_cells, self.grad, self.area, self.lam, self.mu,
-                            self.corotational, f)
-        t1 = time.perf_counter()
-        self.clock["bulk"] += t1 - t0
-        if not self.ncoh:
+        if not self.intrinsic:
+            f.fill(0.0)
+            kernels.bulk_forces(u, self.cell_nodes, self.cells_now, self.grad, self.area, self.lam, self.mu,
+                                self.corotational, f)
+            self.clock["bulk"] += time.perf_counter() - t0
             return 0.0, 0, 0
-        out = kernels.cohesive_forces(u, self.X, self.coh_active, self.nodeA, self.nodeB, self.coh_n, self.coh_t,
-                                      self.corotational, self.weight, self.kn, self.ks, self.tn0, self.ts0, self.gI,
-                                      self.gII, self.damage, self.dn, self.ds, self.owned_point, self.init_mode, f)
-        self.clock["cohesive"] += time.perf_counter() - t1
+        out = kernels.cohesive_forces(u, self.edges_now, self.nodeA, self.nodeB, self.coh_n, self.coh_t,
+                                      self.coh_length, self.corotational, self.coh_stiffness, self.coh_law,
+                                      self.law_table, self.damage, self.dn, self.ds, self.coh_owned, self.init_mode,
+                                      self.point_force, self.couple)
+        t1 = time.perf_counter()
+        kernels.cell_forces(u, self.cells_now, self.grad, self.area, self.lam, self.mu, self.corotational,
+                            self.slot, self.side, self.point_force, self.couple, f)
+        self.clock["cohesive"] += t1 - t0
+        self.clock["bulk"] += time.perf_counter() - t1
         return out
+
+    def compute_only(self, cells, edges) -> None:
+        """Restrict the force passes to these cells (of bulk_cells, in its order), these edges
+        (a mask over all edges) and the drift and kick to these cells' nodes: the active set.
+        Edges leaving the kernel stay out."""
+        self.cells_now = cells
+        self._edge_mask = edges
+        self._select_edges()
+        # The nodes that may move: those of the computed cells (all advanced nodes when all are).
+        if len(cells) == len(self.bulk_cells):
+            self.moving = self.advanced
+        elif self.intrinsic:
+            self.moving = (3 * cells[:, None] + np.arange(3)).ravel()
+        else:
+            nodes = np.unique(self.cell_nodes[cells])
+            self.moving = nodes[self.part.vertex_owned[nodes]]
+
+    def _select_edges(self):
+        act = self.coh_active
+        self.edges_now = act if self._edge_mask is None else kernels.select(act, self._edge_mask)
 
     def newly_full_edges(self, t: float) -> np.ndarray:
         """The active edges that became fully damaged since the last call; their failure time is t."""
@@ -205,13 +272,18 @@ class Model:
         act = self.coh_active
         gone = (self.damage.reshape(-1, 2)[act] >= 1.0).all(1) & (self.dn.reshape(-1, 2)[act] >= 0.0).all(1)
         self.coh_active = act[~gone]
-        return act[gone]
+        out = act[gone]
+        # Their points no longer act on the nodes (the gather still reads their slots).
+        self.point_force.reshape(-1, 2, 2)[out] = 0.0
+        self.couple[out] = 0.0
+        self._select_edges()
+        return out
 
     def viscous_forces(self, v, beta: float, f) -> None:
         """Add stiffness-proportional damping, f -= beta K v: the bulk stiffness and the cohesive
         springs at their current damage, applied to the velocities (beta = 2 xi / omega_max)."""
         fd = np.zeros_like(f)
-        kernels.bulk_forces(v, self.X, self.cell_nodes, self.bulk_cells, self.grad, self.area, self.lam, self.mu, False, fd)
+        kernels.bulk_forces(v, self.cell_nodes, self.bulk_cells, self.grad, self.area, self.lam, self.mu, False, fd)
         if self.ncoh:
             dvn, dvs = self.separations(v)
             tn, ts = law.tractions(dvn, dvs, self.damage, self.kn, self.ks)
@@ -249,6 +321,9 @@ class Model:
         # Intrinsic: only owned cells' nodes advance here. None: every local edge may load an owned vertex.
         loads = counted if self.intrinsic else np.ones(len(cells), bool)
         self.hole_nodes = wall[loads]
+        advanced = np.zeros(self.nnodes, bool)
+        advanced[self.advanced] = True
+        self.hole_counted = advanced[self.hole_nodes]  # whose work this rank counts
         # The gas volume is the polygon through the wall nodes: the wall edges a->b and, once the
         # wall has cracked, the gaps from each edge's b to the next edge's a (of zero length while
         # the wall is intact). The next edge is the one whose a sits at b's vertex; its cell shares
@@ -266,6 +341,10 @@ class Model:
         self.area_nodes = np.concatenate([wall[counted], gaps]).astype(np.int64)
         self.area_counted = np.ones(len(self.area_nodes), bool)
 
+    def loaded_cells(self) -> np.ndarray:
+        """The local cells with a node on the loaded borehole wall."""
+        return np.flatnonzero(np.isin(self.cell_nodes, self.hole_nodes).any(1))
+
     def borehole_area_units(self, u, centre, unit: float) -> int:
         """This rank's share of the hole's area from the current wall, in integer units of ``unit``.
 
@@ -274,10 +353,17 @@ class Model:
         """
         return int(kernels.hole_area_units(u, self.X, self.area_nodes, self.area_counted, centre[0], centre[1], unit))
 
-    def pressure_forces(self, u, p: float, f) -> None:
-        """Pressure p on the current wall: each edge node gets -p (L/2) n_out = -(p/2) (dy, -dx)."""
+    def pressure_forces(self, u, p: float, f) -> np.ndarray:
+        """Add the pressure p on the current wall to f: each edge node gets -p (L/2) n_out =
+        -(p/2) (dy, -dx). Returns those forces per (wall edge, node), (n, 2, 2), for the work."""
+        ext = np.zeros((len(self.hole_nodes), 2, 2))
         if len(self.hole_nodes) and p != 0.0:
-            kernels.wall_pressure(u, self.X, self.hole_nodes, p, f)
+            kernels.wall_pressure(u, self.X, self.hole_nodes, p, f, ext)
+        return ext
+
+    def wall_work(self, ext_old, ext, du) -> float:
+        """External work of a step on the wall nodes this rank advances."""
+        return kernels.wall_work(self.hole_nodes, self.hole_counted, ext_old, ext, du)
 
     # ----------------------------------------------------------------------- bulk
     def bulk_state(self, u, cells):

@@ -44,6 +44,7 @@ from pfdem.laws.loads import make_load
 from pfdem.mesh.topology import GRAIN_BOUNDARY, INTRAGRANULAR, point_in_triangles
 from pfdem.output.fields import FieldWriter
 from pfdem.solver import kernels
+from pfdem.solver.active import ActiveSet
 from pfdem.solver.contact import Contact, PartitionContactError
 from pfdem.solver.exchange import GhostExchange
 from pfdem.solver.model import Model
@@ -95,6 +96,10 @@ class Simulation:
         self.clock = self.model.clock
         self.clock.update({k: 0.0 for k in ("drift", "exchange", "search", "contact", "load", "kick", "output")})
         self.contact = Contact(scene, self.model, part, comm)
+        self.f_int = np.zeros((self.model.nnodes, 2))
+        # A body force moves every node at once: no cell is at rest to skip.
+        self.active = ActiveSet(self.model, part, scene.solver.active_set and body_acceleration is None)
+        self.active.sources(self.model.loaded_cells())
         self.exchange = GhostExchange(self.model, comm)
         self.load = make_load(scene.explosive, scene.base_dir)
         self.initial_velocity = initial_velocity
@@ -175,7 +180,8 @@ class Simulation:
         nodal forces at time t, the pressure, and the energy dissipated by the damage growth
         and the friction they caused. Releases the edges that broke open to contact."""
         m, contact, clock = self.model, self.contact, self.clock
-        f_int = np.zeros((m.nnodes, 2))
+        f_int = self.f_int  # set anew on every node the model computes; rows at rest stay zero
+        self.active.count_skipped()
         dissipated, became_full, released = m.internal_forces(u, f_int)
         if contact.on:
             t0 = time.perf_counter()
@@ -193,12 +199,18 @@ class Simulation:
                 contact.switch_on(len(full))
         t0 = time.perf_counter()
         p = self.load(t, volume_ratio)
-        f_ext = np.zeros((m.nnodes, 2))
-        m.pressure_forces(u, p, f_ext)
+        wall = m.pressure_forces(u, p, f_int)
         if self.body_force is not None:
-            f_ext += self.body_force
+            f_int += self.body_force
         clock["load"] += time.perf_counter() - t0
-        return f_int, f_ext, p, dissipated
+        return f_int, wall, p, dissipated
+
+    def update_contact(self, u) -> None:
+        """Contact's candidate list, kept current; a new list's cells join the active set."""
+        before = self.contact.rebuilds
+        self.contact.update(u)
+        if self.active.on and self.contact.rebuilds != before:
+            self.active.sources(np.concatenate([self.contact.pair_a, self.contact.pair_b]))
 
     def hole_area(self, u) -> float:
         """The borehole's area, summed exactly: each edge's term in units of area_unit as an
@@ -259,13 +271,14 @@ class Simulation:
         inv_mass = np.zeros(m.nnodes)
         inv_mass[adv] = 1.0 / m.mass[adv]
         ratio = 1.0
-        if self.contact.on:  # several bodies: contact from the first step
-            self.contact.update(u)
-        f_int, f_ext, p, _ = self.forces(u, 0.0, ratio)
-        acc = (f_int + f_ext) * inv_mass[:, None]
         v0 = np.zeros_like(u)
         if self.initial_velocity is not None:
             v0[adv] = self.initial_velocity(*m.node_places(adv))
+            self.active.sources(np.flatnonzero((v0[m.cell_nodes] != 0).any((1, 2))))
+        if self.contact.on:  # several bodies: contact from the first step
+            self.update_contact(u)
+        f, wall, p, _ = self.forces(u, 0.0, ratio)
+        acc = f * inv_mass[:, None]
         v_half = v0 + 0.5 * dt * acc
         w_ext = 0.0
         w_coh = 0.0  # energy dissipated by damage growth on owned edges
@@ -294,12 +307,13 @@ class Simulation:
                 t0 = time.perf_counter()
                 if friction:
                     self.u_prev[:] = u
-                kernels.drift(adv, u, v_half, du, dt)
+                kernels.drift(m.moving, u, v_half, du, dt)
                 t1 = time.perf_counter()
                 self.exchange.refresh(u)
+                self.active.update(u, v_half)
                 t2 = time.perf_counter()
                 if contact.on:
-                    contact.update(u)
+                    self.update_contact(u)
                 t3 = time.perf_counter()
                 ratio = self.volume_ratio(u)
                 t4 = time.perf_counter()
@@ -307,17 +321,20 @@ class Simulation:
                 clock["exchange"] += t2 - t1
                 clock["search"] += t3 - t2
                 clock["load"] += t4 - t3
-                f_ext_old = f_ext
-                f_int, f_ext, p, dissipated = self.forces(u, t, ratio)
+                wall_old = wall
+                f, wall, p, dissipated = self.forces(u, t, ratio)
                 t0 = time.perf_counter()
                 w_coh += dissipated
                 if self.beta > 0:
                     # Damping at the half-step velocity; its work on du is dissipated.
-                    f_visc = np.zeros_like(f_int)
+                    f_visc = np.zeros_like(f)
                     m.viscous_forces(v_half, self.beta, f_visc)
                     w_visc -= float(np.sum(f_visc[adv] * du[adv]))
-                    f_int += f_visc
-                w_ext += kernels.kick(adv, f_int, f_ext, f_ext_old, du, inv_mass, v_half, v_now, dt)
+                    f += f_visc
+                w_ext += m.wall_work(wall_old, wall, du)
+                if self.body_force is not None:
+                    w_ext += float(np.sum(self.body_force[adv] * du[adv]))
+                kernels.kick(m.moving, f, inv_mass, v_half, v_now, dt)
                 t1 = time.perf_counter()
                 last = n - n_seg == seg_steps - 1
                 if t >= next_hist - 1e-12 * dt or hevery == 0 or last:

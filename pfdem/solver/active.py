@@ -1,0 +1,169 @@
+"""The active set: only the cells and edges that the stress wave has reached are computed.
+
+A node at rest (u = 0 and v = 0 to the last bit) feels no force unless a neighbour moves:
+the bulk force of a cell is zero when all its nodes are at rest (``kernels.first_piola``
+gives exactly zero stress for a zero displacement gradient) and a cohesive edge's force is
+zero when all its four nodes are. One step of central differences therefore moves the
+boundary of the moving region by at most one cell. Call a cell *live* when one of its nodes
+moves. Then, exactly:
+
+* intrinsic mesh (a node per cell corner): an edge can act only if one of its two cells is
+  live, and a cell can have a nonzero nodal force only if it, or a neighbour across an edge,
+  is live. The edge pass runs over the edges of live cells, the cell pass over the live
+  cells and their neighbours (the *active* cells);
+* continuous mesh (``interfaces.model = "none"``, shared vertices): a cell can act only if it
+  is live, and a vertex starts moving only through the cells around it. The cell pass runs
+  over the live cells.
+
+Every step, the cells that could have started moving are tested: the active cells not yet
+live (intrinsic), the neighbours of live cells (continuous), and every ghost cell not yet
+live (the other rank moves those). The sources start live: the cells on the borehole wall
+(the load), cells with an initial velocity; contact activates every cell of a candidate pair
+when the list is rebuilt. A body force moves everything, so the set is then not used.
+Skipped work is exactly zero work: the results are identical to the last bit with the set on
+or off (tests/test_active_set.py), and once every local cell is live the set switches itself
+off. This is in effect an exact active set grown each step by the wave's reach, where the
+reach is that of the discrete scheme, not the physical wave front.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from pfdem.solver.kernels import FAST, select
+
+
+def csr(pairs: np.ndarray, n: int):
+    """Symmetric adjacency (row pointers, columns) of n items from an (m, 2) list of pairs."""
+    if len(pairs) == 0:
+        return np.zeros(n + 1, np.int64), np.zeros(0, np.int64)
+    a = np.concatenate([pairs[:, 0], pairs[:, 1]])
+    b = np.concatenate([pairs[:, 1], pairs[:, 0]])
+    order = np.lexsort((b, a))
+    a, b = a[order], b[order]
+    ptr = np.zeros(n + 1, np.int64)
+    np.cumsum(np.bincount(a, minlength=n), out=ptr[1:])
+    return ptr, b.astype(np.int64)
+
+
+@njit(**FAST)
+def wake(test, cell_nodes, u, v, live, active, tested, nbr_ptr, nbr, edge_ptr, edge_of, edge_on, intrinsic):
+    """Mark live every tested cell with a moving node and grow the sets around it; returns how
+    many cells became live."""
+    woke = 0
+    for c in test:
+        if live[c]:
+            continue
+        moving = False
+        for i in range(cell_nodes.shape[1]):
+            n = cell_nodes[c, i]
+            if u[n, 0] != 0.0 or u[n, 1] != 0.0 or v[n, 0] != 0.0 or v[n, 1] != 0.0:
+                moving = True
+        if moving:
+            woke += 1
+            mark_live(c, live, active, tested, nbr_ptr, nbr, edge_ptr, edge_of, edge_on, intrinsic)
+    return woke
+
+
+@njit(**FAST)
+def mark_live(c, live, active, tested, nbr_ptr, nbr, edge_ptr, edge_of, edge_on, intrinsic):
+    """Cell c is live: it and (intrinsic) its neighbours become active, its edges act, and the
+    neighbours are tested from now on."""
+    live[c] = True
+    active[c] = True
+    for j in range(edge_ptr[c], edge_ptr[c + 1]):
+        edge_on[edge_of[j]] = True
+    for j in range(nbr_ptr[c], nbr_ptr[c + 1]):
+        d = nbr[j]
+        if intrinsic:
+            active[d] = True
+        if not live[d]:
+            tested[d] = True
+
+
+@njit(**FAST)
+def mark_all_live(cells, live, active, tested, nbr_ptr, nbr, edge_ptr, edge_of, edge_on, intrinsic):
+    """mark_live for each of these cells not yet live; returns how many became live."""
+    woke = 0
+    for c in cells:
+        if not live[c]:
+            woke += 1
+            mark_live(c, live, active, tested, nbr_ptr, nbr, edge_ptr, edge_of, edge_on, intrinsic)
+    return woke
+
+
+class ActiveSet:
+    """The live and active cells of one rank, and the model's force passes restricted to them."""
+
+    def __init__(self, model, part, enabled: bool):
+        m = self.model = model
+        ncell = len(part.cell_id)
+        self.on = enabled and ncell > 0
+        self.skipped_cell_steps = 0  # cell passes not computed (owned cells), for summary.json
+        if not self.on:
+            return
+        self.intrinsic = m.intrinsic
+        if m.intrinsic:
+            pairs = m.coh_cells
+            cells_edges = np.concatenate([m.coh_cells[:, 0], m.coh_cells[:, 1]])
+            edge_ids = np.concatenate([np.arange(m.ncoh), np.arange(m.ncoh)])
+            order = np.argsort(cells_edges, kind="stable")
+            self.edge_ptr = np.zeros(ncell + 1, np.int64)
+            np.cumsum(np.bincount(cells_edges, minlength=ncell), out=self.edge_ptr[1:])
+            self.edge_of = edge_ids[order].astype(np.int64)
+            self.nbr_ptr, self.nbr = csr(np.asarray(pairs, np.int64), ncell)
+        else:
+            # Cells sharing a vertex: the pattern of C C^T, C the cell-vertex incidence.
+            from scipy.sparse import csr_matrix
+
+            nodes = m.cell_nodes
+            inc = csr_matrix((np.ones(nodes.size), (np.repeat(np.arange(ncell), 3), nodes.ravel())),
+                             shape=(ncell, m.nnodes))
+            adj = (inc @ inc.T).tocsr()
+            adj.sort_indices()
+            self.nbr_ptr, self.nbr = adj.indptr.astype(np.int64), adj.indices.astype(np.int64)
+            self.edge_ptr = np.zeros(ncell + 1, np.int64)
+            self.edge_of = np.zeros(0, np.int64)
+        self.live = np.zeros(ncell, bool)
+        self.active = np.zeros(ncell, bool)
+        self.tested = np.zeros(ncell, bool)
+        self.edge_on = np.zeros(max(m.ncoh, 0), bool)
+        self.ghosts = np.flatnonzero(~part.owned)
+        self.ncell = ncell
+        self._apply()
+
+    def sources(self, cells) -> None:
+        """These cells move from the start (or may at any moment: contact candidates)."""
+        if not self.on:
+            return
+        cells = np.asarray(cells, np.int64)
+        if mark_all_live(cells, self.live, self.active, self.tested, self.nbr_ptr, self.nbr, self.edge_ptr,
+                         self.edge_of, self.edge_on, self.intrinsic):
+            self._apply()
+
+    def update(self, u, v) -> None:
+        """Wake the tested cells that started moving (after the drift and the ghost exchange)."""
+        if not self.on:
+            return
+        if wake(self.test, self.model.cell_nodes, u, v, self.live, self.active, self.tested, self.nbr_ptr, self.nbr,
+                self.edge_ptr, self.edge_of, self.edge_on, self.intrinsic):
+            self._apply()
+
+    def count_skipped(self) -> None:
+        if self.on:
+            self.skipped_cell_steps += len(self.model.bulk_cells) - len(self.model.cells_now)
+
+    def _apply(self) -> None:
+        """Hand the model its cells, edges and nodes, and list the cells to test next step."""
+        m = self.model
+        self.nlive = int(self.live.sum())
+        if self.nlive == self.ncell:  # every local cell moves: compute everything from now on
+            m.compute_only(m.bulk_cells, None)
+            self.on = False
+            return
+        keep = self.active if self.intrinsic else self.live
+        m.compute_only(select(m.bulk_cells, keep), self.edge_on if self.intrinsic else None)
+        waiting = self.tested & ~self.live
+        waiting[self.ghosts] = ~self.live[self.ghosts]  # the other rank may move any ghost
+        self.test = np.flatnonzero(waiting)
