@@ -114,7 +114,7 @@ def edge_forces(u, node_a, node_b, n, t, length, current_frame, kn, ks, tn0, ts0
     owned = np.ones(ne, bool) if owned is None else owned
     out = kernels.cohesive_forces(u, np.arange(ne), node_a, node_b, n, t, np.broadcast_to(length, ne).astype(float),
                                   current_frame, stiffness, np.zeros(ne, np.int8), table, damage, dn, ds, owned, mode,
-                                  point_force, couple)
+                                  point_force, couple, np.zeros((2, ne), np.int64))
     slot, side = cohesive_slots(node_a, node_b, np.arange(ne), len(u))
     f = np.zeros_like(u)
     kernels.gather_edge_forces(np.arange(len(u)), slot, side, point_force, couple, f)
@@ -269,7 +269,8 @@ def test_the_cell_pass_is_the_bulk_plus_the_gathered_edge_forces():
     point_force, couple = np.zeros((40, 2)), np.zeros((20, 2))
     kernels.cohesive_forces(u, np.arange(20), node_a, node_b, n, t, np.full(20, 5e-4), True, stiffness,
                             np.zeros(20, np.int8), np.array([[1e9, 1e9, 50.0, 50.0]]), damage.copy(), np.zeros(40),
-                            np.zeros(40), np.ones(20, bool), np.full(40, -1, np.int8), point_force, couple)
+                            np.zeros(40), np.ones(20, bool), np.full(40, -1, np.int8), point_force, couple,
+                            np.zeros((2, 20), np.int64))
     slot, side = cohesive_slots(node_a, node_b, np.arange(20), 120)
     f = np.full((120, 2), np.nan)  # every node is assigned
     kernels.cell_forces(u, np.arange(40), grad, area, lam, mu, True, slot, side, point_force, couple, f)

@@ -52,7 +52,7 @@ def main() -> None:
         damage = m.damage.copy()
         edges = median_s(lambda: kernels.cohesive_forces(
             u, m.edges_now, m.nodeA, m.nodeB, m.coh_n, m.coh_t, m.coh_length, m.corotational, m.coh_stiffness,
-            m.coh_law, m.law_table, damage, m.dn, m.ds, m.coh_owned, m.init_mode, m.point_force, m.couple))
+            m.coh_law, m.law_table, damage, m.dn, m.ds, m.coh_owned, m.init_mode, m.point_force, m.couple, m.events))
         print(f"edge pass   {1e3 * edges:8.2f} ms  {1e9 * edges / m.ncoh:6.1f} ns per edge")
         cells = median_s(lambda: kernels.cell_forces(u, m.cells_now, m.grad, m.area, m.lam, m.mu, m.corotational,
                                                      m.slot, m.side, m.point_force, m.couple, f))

@@ -9,7 +9,8 @@ with small-strain kinematics (co-rotation without contact goes unstable once the
 has shattered, at 17.5 us), to show what contact and co-rotation cost.
 The ``search s`` column is the time spent building contact candidate lists.
 ``200k``: the paper ring at a uniform h = 0.06 mm (about 200,000 cells) for 0.2 us of
-simulated time, fields written only at the end. Each row: cells, steps, stepping
+simulated time, fields written only at the end. ``200k-full`` and ``paper-full``: the same
+with ``solver.active_set = false`` (every cell computed every step). Each row: cells, steps, stepping
 time, cell-steps per second (from summary.json), the command's wall time.
 """
 
@@ -31,6 +32,10 @@ CASES = {
     "200k": ["--set", "geometry.h_inner=0.06e-3", "--set", "geometry.h_outer=0.06e-3", "--set", "t_end=0.2e-6",
              "--set", "output.every=0", "--set", "output.history_every=0.05e-6"],
 }
+# The same with every cell computed every step (the active set off): the throughput of the kernels
+# themselves, and what the active set saves.
+CASES["200k-full"] = CASES["200k"] + ["--set", "solver.active_set=false"]
+CASES["paper-full"] = CASES["paper"] + ["--set", "solver.active_set=false"]
 
 
 def run_once(case: str, ranks: int) -> dict:
@@ -47,7 +52,8 @@ def run_once(case: str, ranks: int) -> dict:
     return dict(case=case, ranks=ranks, cells=s["cells"], steps=s["steps"], stepping=s["stepping_time_s"],
                 rate=s["cell_steps_per_s"], wall=wall, search=s["contact"]["search_time_s"],
                 nodes=s["nodes"], edges=sum(s["cohesive_edges"].values()), timing=s.get("timing", {}),
-                peak_memory_mb=s.get("peak_memory_mb", 0.0))
+                peak_memory_mb=s.get("peak_memory_mb", 0.0),
+                skipped=s.get("active_set", {}).get("skipped_cell_steps_fraction", 0.0))
 
 
 def main() -> None:

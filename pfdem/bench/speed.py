@@ -8,7 +8,7 @@ cohesive edges everywhere) for 0.2 us. Each case and rank count runs ``--repeat`
 table gives medians.
 
 Per row: cells, steps, the median stepping time and cell-steps per second (per core: divided
-by the ranks), the wall time, the median seconds per phase of the loop (bulk and cohesive force
+by the ranks; also counting only the cell passes the active set computed), the wall time, the median seconds per phase of the loop (bulk and cohesive force
 kernels, contact search (masks, staleness check, rebuilds) and contact forces, load with the borehole-area reduction, ghost exchange, drift,
 kick, output; from summary.json "timing", the slowest rank per phase), and the peak resident
 memory of the largest rank.
@@ -35,16 +35,19 @@ from pfdem.bench.solver import run_once
 
 PHASES = ("bulk", "cohesive", "search", "contact", "load", "exchange", "drift", "kick", "output", "other")
 
-#: Bytes streamed per step (float64 = 8, int64 = 8; read + write counted twice), by entity:
-#: a bulk cell reads its 3 node ids, 6 gradient terms, area, lambda, mu, the 3 nodes' u and X
-#: and reads + writes their forces; a cohesive edge reads 4 node ids, its frame (n, t), per
-#: point (2) weight, K_n, K_s, t_n0, t_s0, G_I, G_II, reads + writes damage and separations,
-#: the 4 nodes' u and X and reads + writes their forces; a node is zeroed in f_int and f_ext,
-#: drifts (u, v_half, du) and kicks (f_int, f_ext, f_ext_old, 1/m, v_half, v_now).
+#: Bytes streamed per step (float64 = 8, int64 index = 8, int32 slot = 4; read + write counted
+#: twice), by entity, for the intrinsic layout of pfdem.solver.kernels:
+#: - a cell (the cell pass) reads its index, 6 gradient terms, area, lambda, mu, its 3 nodes' u,
+#:   their 2 slots (int32) and sides (int8), and writes their forces;
+#: - an edge (the edge pass) reads its index, 4 node ids, its frame (n, t), length, (K_n, K_s),
+#:   its law row, owner flag, 4 nodes' u, reads + writes damage and separations at 2 points,
+#:   writes 2 point forces and its couple, which the cell pass reads back;
+#: - a node is drifted (index, u read + write, v_half, du) and kicked (index, f, 1/m, v_half
+#:   read + write, v_now).
 BYTES = {
-    "cell": 3 * 8 + 6 * 8 + 3 * 8 + 3 * 2 * 8 * 2 + 3 * 2 * 8 * 2,
-    "edge": 4 * 8 + 4 * 8 + 2 * (7 * 8 + 3 * 8 * 2 + 2) + 4 * 2 * 8 * 2 + 4 * 2 * 8 * 2,
-    "node": 2 * 2 * 8 + (2 * 8 * 2) * 2 + 2 * 8 + 3 * 2 * 8 + 8 + 2 * 8 * 2 + 2 * 8,
+    "cell": 8 + 6 * 8 + 3 * 8 + 3 * 2 * 8 + 3 * (2 * 4 + 2) + 3 * 2 * 8,
+    "edge": 8 + 4 * 8 + 4 * 8 + 8 + 2 * 8 + 2 + 4 * 2 * 8 + 2 * (8 * 2 + 2 * 8 * 2) + 2 * (3 * 2 * 8),
+    "node": (8 + 2 * 8 * 2 + 2 * 8 + 2 * 8) + (8 + 2 * 8 + 8 + 2 * 8 * 2 + 2 * 8),
 }
 
 
@@ -80,8 +83,10 @@ def run(out: Path, cases, ranks_list, repeat: int = 3, say=print) -> list[dict]:
             row = {"case": case, "ranks": ranks, "runs": repeat, "cells": rows[0]["cells"], "steps": rows[0]["steps"],
                    "stepping_s": med("stepping"), "wall_s": med("wall"),
                    "cell_steps_per_s": rows[0]["cells"] * rows[0]["steps"] / med("stepping"),
-                   "peak_memory_mb": med("peak_memory_mb")}
+                   "peak_memory_mb": med("peak_memory_mb"), "skipped_fraction": rows[0]["skipped"]}
             row["cell_steps_per_s_per_core"] = row["cell_steps_per_s"] / ranks
+            # Cell passes actually computed (the active set skips cells at rest).
+            row["computed_cell_steps_per_s_per_core"] = row["cell_steps_per_s_per_core"] * (1.0 - row["skipped_fraction"])
             for phase in PHASES:
                 row[f"{phase}_s"] = statistics.median(x["timing"].get(phase, 0.0) for x in rows)
             b = bytes_per_cell_step(rows[0]["cells"], rows[0]["edges"], rows[0]["nodes"])

@@ -137,7 +137,7 @@ def gather_edge_forces(nodes, slot, side, point_force, couple, f):
 
 @njit(**FAST)
 def cohesive_forces(u, active, node_a, node_b, normal, tangent, length, current_frame, stiffness, law, table,
-                    damage, dn, ds, owned, init_mode, point_force, couple):
+                    damage, dn, ds, owned, init_mode, point_force, couple, events):
     """Damage update and forces of the listed cohesive edges, left per integration point.
 
     Points at the two end nodes (p = 0, 1), weight w = L / 2; d = u_B - u_A, d_n = d.n,
@@ -157,7 +157,8 @@ def cohesive_forces(u, active, node_a, node_b, normal, tangent, length, current_
     skip the softening path. Returns the energy dissipated by owned edges, sum w psi_0 dD
     (psi_0 at the mean of the old and new separations), how many edges became fully damaged
     (D = 1 at both points) in this call, and how many are fully damaged and open (d_n >= 0 at
-    both points too: ready to leave the kernel). When a point's damage first starts,
+    both points too: ready to leave the kernel); their ids are listed in ``events[0]`` and
+    ``events[1]`` (each of length >= the number of listed edges). When a point's damage first starts,
     ``init_mode`` records which MAXS term reached 1: 0 tensile, 1 shear.
     """
     dissipated = 0.0
@@ -218,8 +219,10 @@ def cohesive_forces(u, active, node_a, node_b, normal, tangent, length, current_
         couple[e, 0] = q * nx
         couple[e, 1] = q * ny
         if full and not was_full:
+            events[0, became_full] = e
             became_full += 1
         if full and opened:
+            events[1, released] = e
             released += 1
     return dissipated, became_full, released
 

@@ -113,6 +113,7 @@ class Model:
     def _setup_cohesive(self, scene, part):
         self.ncoh = 0
         self.coh_active = np.zeros(0, np.int64)
+        self.n_full = self.n_open = 0
         if not self.intrinsic:
             return
         inner = np.flatnonzero(np.isin(part.edge_kind, (INTRAGRANULAR, GRAIN_BOUNDARY)))
@@ -171,6 +172,7 @@ class Model:
         self.ds = np.zeros(2 * self.ncoh)
         self.init_mode = np.full(2 * self.ncoh, -1, np.int8)  # per point: 0 tensile, 1 shear initiation
         self.point_force = np.zeros((2 * self.ncoh, 2))  # force of point k on its A node (-it on B)
+        self.events = np.zeros((2, self.ncoh), np.int64)  # edges that became full / can leave, per call
         self.couple = np.zeros((self.ncoh, 2))  # the frame's couple +Q n / 2 (see kernels.cohesive_forces)
         self.slot, self.side = cohesive_slots(self.nodeA, self.nodeB, self.coh_id, self.nnodes)
         #: Edges still in the cohesive kernel; released edges (see release_edges) leave it. Kept in
@@ -223,7 +225,8 @@ class Model:
         out = kernels.cohesive_forces(u, self.edges_now, self.nodeA, self.nodeB, self.coh_n, self.coh_t,
                                       self.coh_length, self.corotational, self.coh_stiffness, self.coh_law,
                                       self.law_table, self.damage, self.dn, self.ds, self.coh_owned, self.init_mode,
-                                      self.point_force, self.couple)
+                                      self.point_force, self.couple, self.events)
+        self.n_full, self.n_open = out[1], out[2]
         t1 = time.perf_counter()
         kernels.cell_forces(u, self.cells_now, self.grad, self.area, self.lam, self.mu, self.corotational,
                             self.slot, self.side, self.point_force, self.couple, f)
@@ -252,9 +255,8 @@ class Model:
         self.edges_now = act if self._edge_mask is None else kernels.select(act, self._edge_mask)
 
     def newly_full_edges(self, t: float) -> np.ndarray:
-        """The active edges that became fully damaged since the last call; their failure time is t."""
-        act = self.coh_active
-        new = act[(self.damage.reshape(-1, 2)[act] >= 1.0).all(1) & ~self.coh_full[act]]
+        """The edges that became fully damaged in the last force evaluation; their failure time is t."""
+        new = self.events[0, :self.n_full].copy()
         self.coh_full[new] = True
         self.failure_time[new] = t
         return new
@@ -269,10 +271,11 @@ class Model:
         """Take the fully damaged, open edges (D = 1, d_n >= 0 at both points) out of the cohesive
         kernel and return them: their faces are free edges for contact from now on. Their stored
         energy is zero (no tension, no shear spring left, no compression), so nothing is lost."""
-        act = self.coh_active
-        gone = (self.damage.reshape(-1, 2)[act] >= 1.0).all(1) & (self.dn.reshape(-1, 2)[act] >= 0.0).all(1)
-        self.coh_active = act[~gone]
-        out = act[gone]
+        out = self.events[1, :self.n_open].copy()
+        keep = np.ones(self.ncoh, bool)
+        keep[out] = False
+        self.coh_active = kernels.select(self.coh_active, keep)
+        self.n_open = 0
         # Their points no longer act on the nodes (the gather still reads their slots).
         self.point_force.reshape(-1, 2, 2)[out] = 0.0
         self.couple[out] = 0.0
