@@ -9,7 +9,7 @@ table gives medians.
 
 Per row: cells, steps, the median stepping time and cell-steps per second (per core: divided
 by the ranks; also counting only the cell passes the active set computed), the wall time, the median seconds per phase of the loop (bulk and cohesive force
-kernels, contact search (masks, staleness check, rebuilds) and contact forces, load with the borehole-area reduction, ghost exchange, drift,
+kernels, contact search (masks, staleness check, rebuilds) and contact forces, load with the borehole-area reduction, ghost exchange, the active set's update, drift,
 kick, output; from summary.json "timing", the slowest rank per phase), and the peak resident
 memory of the largest rank.
 
@@ -33,7 +33,7 @@ import numpy as np
 from pfdem.bench import write_table
 from pfdem.bench.solver import run_once
 
-PHASES = ("bulk", "cohesive", "search", "contact", "load", "exchange", "drift", "kick", "output", "other")
+PHASES = ("bulk", "cohesive", "search", "contact", "load", "exchange", "active", "drift", "kick", "output", "other")
 
 #: Bytes streamed per step (float64 = 8, int64 index = 8, int32 slot = 4; read + write counted
 #: twice), by entity, for the intrinsic layout of pfdem.solver.kernels:

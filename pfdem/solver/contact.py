@@ -84,6 +84,9 @@ def local_edge_index(cell_vertices: np.ndarray, vp: np.ndarray, vq: np.ndarray) 
 class Contact:
     """Free-edge masks, the candidate list and the contact forces of one rank."""
 
+    #: New faces extend the candidate list (False: they trigger a full rebuild, as the tests compare).
+    extend_on_new_faces = True
+
     def __init__(self, scene, model, part, comm):
         c = scene.contact
         self.enabled = contact_applies(scene) and model.ncoh > 0
@@ -94,6 +97,8 @@ class Contact:
         # first fully damaged edge.
         self.on = self.enabled and part.bodies > 1
         self.rebuilds = 0
+        self.additions = 0  # searches that only added the pairs of new surface cells
+        self.version = 0  # changes of the candidate list (rebuilds and additions)
         self.max_pairs = 0
         self.search_time = 0.0
         self.potential = 0.0
@@ -127,7 +132,8 @@ class Contact:
         self.margin = c.search_margin * float(lengths.min()) if ncell else 0.0
         self._setup_parallel(part, comm)
         self.u_built = None
-        self.dirty = True  # the free-edge masks changed since the last build
+        self.layer = None  # the surface layer of the last build (sorted local cells)
+        self.new_faces = []  # cells whose free-edge mask changed since the last search
         # The cells around each vertex (CSR), for the surface layer of a rebuild.
         verts = part.cell_vertices.ravel()
         order = np.argsort(verts, kind="stable")
@@ -193,7 +199,7 @@ class Contact:
         before = self.mask[cells].copy()
         for side in range(2):
             np.bitwise_or.at(self.mask, m.coh_cells[edges, side], np.left_shift(1, self.coh_sides[edges, side]))
-        self.dirty |= not np.array_equal(self.mask[cells], before)
+        self.new_faces.append(cells[self.mask[cells] != before])
 
     def released(self, edges: np.ndarray) -> None:
         """These edges left the cohesive kernel: contact now holds their two cells apart."""
@@ -207,53 +213,118 @@ class Contact:
 
     # ----------------------------------------------------------------- search
     def update(self, u) -> None:
-        """Refresh the ghost masks, and rebuild the candidate list if it may have gone stale."""
+        """Refresh the ghost masks and keep the candidate list complete: rebuilt when a node of
+        the surface layer may have moved half the margin since the last build, extended by the
+        pairs of the cells that join the layer when new faces appear."""
         if self.sf is not None:
             ghosts = self.ghost_cells
             before = self.mask[ghosts].copy()
             self._exchange_masks()
-            self.dirty |= not np.array_equal(self.mask[ghosts], before)
-        stale = self.dirty
-        if not stale:
-            stale = search.largest_move(u, self.u_built, self.contact_nodes) > 0.5 * self.margin
-        if stale:
+            self.new_faces.append(ghosts[self.mask[ghosts] != before])
+        if self.layer is None:
             self._rebuild(u)
+            return
+        move = search.largest_move(u, self.u_built, self.contact_nodes)
+        if move > 0.5 * self.margin:
+            self._rebuild(u)
+        elif any(len(c) for c in self.new_faces):
+            if self.extend_on_new_faces:
+                self._extend(u, move)
+            else:
+                self._rebuild(u)
+        self.new_faces = []
 
-    def _rebuild(self, u) -> None:
-        start = time.perf_counter()
-        m, part = self.model, self.part
-        faces = np.flatnonzero(self.mask)
-        # The surface layer: cells with a contact face and every cell sharing a vertex with one.
-        verts = np.unique(part.cell_vertices[faces])
+    def _surface_layer(self, faces: np.ndarray) -> np.ndarray:
+        """The cells sharing a vertex with these cells (sorted)."""
+        verts = np.unique(self.part.cell_vertices[faces])
         lo, hi = np.searchsorted(self.star_vertex, verts), np.searchsorted(self.star_vertex, verts, side="right")
-        layer = np.unique(self.star_cell[ranges(lo, hi)])
-        nodes = m.cell_nodes[layer].ravel()
-        # Positions of the layer's nodes only, numbered 0.. in the layer's order (3 per cell).
-        x = m.X[nodes] + u[nodes]
-        local = np.arange(len(nodes))
-        i, j = search.candidate_pairs(x, local, local // 3, np.arange(len(layer)), local.reshape(-1, 3), self.margin)
-        a, b = layer[i // 3], layer[j]
-        # Unordered pairs of cells, each once, the lower serial id first.
+        return np.unique(self.star_cell[ranges(lo, hi)])
+
+    def _canonical_pairs(self, a, b):
+        """Unordered pairs of local cells with an owned one, each once, the lower serial id first,
+        sorted by their serial ids; and those sort keys."""
+        part = self.part
         swap = part.cell_id[a] > part.cell_id[b]
         a, b = np.where(swap, b, a), np.where(swap, a, b)
         keep = part.owned[a] | part.owned[b]
         a, b = a[keep], b[keep]
         key = part.cell_id[a].astype(np.int64) * (int(part.cell_id.max(initial=0)) + 1) + part.cell_id[b]
-        key, first = np.unique(key, return_index=True)  # sorted by serial ids
-        self.pair_a, self.pair_b = a[first], b[first]
-        a, c = self.pair_a, self.pair_b
-        self.counted = part.owned[a]
+        key, first = np.unique(key, return_index=True)
+        return a[first], b[first], key
+
+    def _pair_data(self, a, c):
+        """Per pair: counted here, the cohesive edge joining it (-1 if none), kappa, trusted."""
+        m = self.model
         key = self._cell_pair_key(a, c)
         pos = np.minimum(np.searchsorted(self.bond_key, key), len(self.bond_key) - 1)
-        self.pair_bond = np.where(self.bond_key[pos] == key, self.bond_order[pos], -1)
+        bond = np.where(self.bond_key[pos] == key, self.bond_order[pos], -1)
         # kappa = factor E / h^2 with h^2 the two cells' areas together (h^2 for two legs-h halves).
-        self.pair_kappa = self.factor * np.minimum(self.cell_E[a], self.cell_E[c]) / (m.area[a] + m.area[c])
+        kappa = self.factor * np.minimum(self.cell_E[a], self.cell_E[c]) / (m.area[a] + m.area[c])
         # Each pair is decided on its own, so it only needs both owners to hold both cells.
-        self.trusted = (((self.holders[a] >> self.owner[c]) & 1) & ((self.holders[c] >> self.owner[a]) & 1)).astype(bool)
+        trusted = (((self.holders[a] >> self.owner[c]) & 1) & ((self.holders[c] >> self.owner[a]) & 1)).astype(bool)
+        return {"pair_a": a, "pair_b": c, "counted": self.part.owned[a], "pair_bond": bond, "pair_kappa": kappa,
+                "trusted": trusted}
+
+    def _rebuild(self, u) -> None:
+        start = time.perf_counter()
+        m = self.model
+        # The surface layer: cells with a contact face and every cell sharing a vertex with one.
+        layer = self._surface_layer(np.flatnonzero(self.mask))
+        nodes = m.cell_nodes[layer].ravel()
+        # Positions of the layer's nodes only, numbered 0.. in the layer's order (3 per cell).
+        x = m.X[nodes] + u[nodes]
+        local = np.arange(len(nodes))
+        i, j = search.candidate_pairs(x, local, local // 3, np.arange(len(layer)), local.reshape(-1, 3), self.margin)
+        a, b, self.pair_key = self._canonical_pairs(layer[i // 3], layer[j])
+        for name, value in self._pair_data(a, b).items():
+            setattr(self, name, value)
+        self.layer = layer
         self.contact_nodes = nodes
-        self.dirty = False
         self.u_built = u[nodes]
+        self.new_faces = []
         self.rebuilds += 1
+        self._counted_pairs(start)
+
+    def _extend(self, u, move: float) -> None:
+        """Add the pairs of the cells that join the surface layer with the new faces. A pair
+        found now stays complete while its nodes move less than half its margin from now; the
+        layer's nodes may already have moved ``move`` since the build, and the staleness check
+        allows them margin / 2 from there, so the new pairs are searched with margin + 2 move."""
+        start = time.perf_counter()
+        m = self.model
+        grown = self._surface_layer(np.unique(np.concatenate(self.new_faces)))
+        added = np.setdiff1d(grown, self.layer, assume_unique=True)
+        if len(added):
+            layer = np.union1d(self.layer, added)
+            nodes = m.cell_nodes[layer].ravel()
+            x = m.X[nodes] + u[nodes]
+            local = np.arange(len(nodes)).reshape(-1, 3)
+            new = np.searchsorted(layer, added)  # positions of the added cells in the layer
+            new_nodes = local[new].ravel()
+            margin = self.margin + 2.0 * move
+            # New nodes against every layer cell, then every layer node against the new cells.
+            i1, j1 = search.candidate_pairs(x, new_nodes, new_nodes // 3, np.arange(len(layer)), local, margin)
+            all_nodes = local.ravel()
+            i2, j2 = search.candidate_pairs(x, all_nodes, all_nodes // 3, new, local, margin)
+            a = np.concatenate([new_nodes[i1] // 3, all_nodes[i2] // 3])
+            b = np.concatenate([j1, new[j2]])
+            a, b, key = self._canonical_pairs(layer[a], layer[b])
+            fresh = ~np.isin(key, self.pair_key, assume_unique=True)
+            if fresh.any():
+                a, b, key = a[fresh], b[fresh], key[fresh]
+                pos = np.searchsorted(self.pair_key, key)
+                for name, value in self._pair_data(a, b).items():
+                    setattr(self, name, np.insert(getattr(self, name), pos, value))
+                self.pair_key = np.insert(self.pair_key, pos, key)
+            self.layer = layer
+            new_layer_nodes = m.cell_nodes[added].ravel()
+            self.contact_nodes = np.concatenate([self.contact_nodes, new_layer_nodes])
+            self.u_built = np.concatenate([self.u_built, u[new_layer_nodes]])
+        self.additions += 1
+        self._counted_pairs(start)
+
+    def _counted_pairs(self, start: float) -> None:
+        self.version += 1
         self.npairs = len(self.pair_a)
         self.max_pairs = max(self.max_pairs, self.npairs)
         self.search_time += time.perf_counter() - start

@@ -336,6 +336,16 @@ def select(index, mask):
 
 
 @njit(**FAST)
+def corner_nodes(cells):
+    """The nodes 3c, 3c + 1, 3c + 2 of the given cells (a node per cell corner)."""
+    out = np.empty(3 * len(cells), cells.dtype)
+    for i in range(len(cells)):
+        for k in range(3):
+            out[3 * i + k] = 3 * cells[i] + k
+    return out
+
+
+@njit(**FAST)
 def drift(nodes, u, v_half, du, dt):
     """du = dt v_{n+1/2},  u_{n+1} = u_n + du  on the advanced nodes."""
     for i in nodes:

@@ -245,7 +245,7 @@ class Model:
         if len(cells) == len(self.bulk_cells):
             self.moving = self.advanced
         elif self.intrinsic:
-            self.moving = (3 * cells[:, None] + np.arange(3)).ravel()
+            self.moving = kernels.corner_nodes(cells)
         else:
             nodes = np.unique(self.cell_nodes[cells])
             self.moving = nodes[self.part.vertex_owned[nodes]]

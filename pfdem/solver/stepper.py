@@ -94,7 +94,7 @@ class Simulation:
         #: Seconds per phase of the time loop, summed over the steps (summary.json "timing"); the
         #: force kernels' share is kept by the model.
         self.clock = self.model.clock
-        self.clock.update({k: 0.0 for k in ("drift", "exchange", "search", "contact", "load", "kick", "output")})
+        self.clock.update({k: 0.0 for k in ("drift", "exchange", "active", "search", "contact", "load", "kick", "output")})
         self.contact = Contact(scene, self.model, part, comm)
         self.f_int = np.zeros((self.model.nnodes, 2))
         # A body force moves every node at once: no cell is at rest to skip.
@@ -207,9 +207,9 @@ class Simulation:
 
     def update_contact(self, u) -> None:
         """Contact's candidate list, kept current; a new list's cells join the active set."""
-        before = self.contact.rebuilds
+        before = self.contact.version
         self.contact.update(u)
-        if self.active.on and self.contact.rebuilds != before:
+        if self.active.on and self.contact.version != before:
             self.active.sources(np.concatenate([self.contact.pair_a, self.contact.pair_b]))
 
     def hole_area(self, u) -> float:
@@ -310,15 +310,17 @@ class Simulation:
                 kernels.drift(m.moving, u, v_half, du, dt)
                 t1 = time.perf_counter()
                 self.exchange.refresh(u)
+                t_x = time.perf_counter()
                 self.active.update(u, v_half)
                 t2 = time.perf_counter()
+                clock["active"] += t2 - t_x
                 if contact.on:
                     self.update_contact(u)
                 t3 = time.perf_counter()
                 ratio = self.volume_ratio(u)
                 t4 = time.perf_counter()
                 clock["drift"] += t1 - t0
-                clock["exchange"] += t2 - t1
+                clock["exchange"] += t_x - t1
                 clock["search"] += t3 - t2
                 clock["load"] += t4 - t3
                 wall_old = wall
@@ -536,7 +538,8 @@ class Simulation:
         red = self._reduce
         return {"model": self.scene.contact.model if c.enabled else "none",
                 "released_edges": red(released), "max_candidate_pairs": red(c.max_pairs),
-                "rebuilds": red(c.rebuilds, MPI.MAX), "search_time_s": red(c.search_time, MPI.MAX)}
+                "rebuilds": red(c.rebuilds, MPI.MAX), "additions": red(c.additions, MPI.MAX),
+                "search_time_s": red(c.search_time, MPI.MAX)}
 
     def fracture_summary(self) -> dict:
         m = self.model
