@@ -207,14 +207,17 @@ def test_overlap_area_of_two_triangles_and_its_gradient():
 
 
 @pytest.mark.parametrize("b", [
+    [[1.0, 0.0], [2.0, 0.5], [1.0, 1.0]],  # touching a along its side x = 1 only: no overlap
+    [[0.0, 0.0], [1.0, 1.0], [0.0, 1.0]],  # touching a along its diagonal: no overlap
     [[0.5, 0.0], [1.5, 0.0], [0.5, 1.0]],  # a side along a's side, both triangles on the same side of it
     [[1.0, 0.2], [1.0, 0.9], [0.4, 0.6]],  # a side inside a's side x = 1, pointing the other way
     [[0.3, 0.0], [1.0, 0.0], [1.0, 0.8]],  # two sides on a's two sides, a corner on a's corner
 ])
 def test_overlap_of_triangles_with_coincident_sides_takes_each_boundary_segment_once(b):
     """Faces in exact contact (sides on one line, as two blocks meeting flat): the area is the
-    intersection's and the gradient still sums to zero (no net contact force, momentum kept);
-    counting the shared segment from both triangles would give a net force."""
+    intersection's, zero for triangles that only touch, and the gradient still sums to zero
+    (no net contact force, momentum kept); counting a shared segment from both triangles
+    would give a net force, from one only a contour that does not close."""
     from shapely.geometry import Polygon
 
     from pfdem.laws.contact import overlap
@@ -223,8 +226,9 @@ def test_overlap_of_triangles_with_coincident_sides_takes_each_boundary_segment_
     grad, cen = np.zeros((6, 2)), np.zeros(2)
     for first, second in ((np.arange(3), np.arange(3, 6)), (np.arange(3, 6), np.arange(3))):
         area = overlap(x, first, second, grad, cen)
-        assert abs(area - Polygon(x[:3]).intersection(Polygon(x[3:])).area) < 1e-15
-        assert area > 0.05
+        expected = Polygon(x[:3]).intersection(Polygon(x[3:])).area
+        assert abs(area - expected) < 1e-15
+        assert area > 0.05 or expected == area == 0.0
         g = np.empty_like(grad)  # rows of grad follow (first, second); put them back on the nodes
         g[first], g[second] = grad[:3], grad[3:]
         assert np.allclose(g.sum(0), 0.0, atol=1e-15)

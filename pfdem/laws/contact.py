@@ -38,12 +38,13 @@ from numba import njit
 
 
 @njit(cache=True, inline="always")
-def clip(ax, ay, bx, by, c0x, c0y, c1x, c1y, c2x, c2y, strict):
+def clip(ax, ay, bx, by, c0x, c0y, c1x, c1y, c2x, c2y, second):
     """The parameter range [s0, s1] of segment a->b inside the ccw triangle (c0, c1, c2)
-    (Cyrus-Beck against its three sides); s0 >= s1 when the segment misses it. A point on a
-    side of the triangle counts as inside, or with ``strict`` as outside: overlap() clips the
-    first triangle's sides one way and the second's the other, so that where two sides
-    coincide (faces in exact contact) the overlap's boundary takes that segment once."""
+    (Cyrus-Beck against its three sides); s0 >= s1 when the segment misses it. Points on a side
+    count as inside. A segment lying along one of the triangle's sides is inside only if it
+    runs the same way (both triangles on the same side of that line) and it belongs to the
+    first triangle (``second`` False): where two sides coincide, the overlap's boundary takes
+    the segment once, and two triangles that only touch along it take it from neither."""
     s0, s1 = 0.0, 1.0
     for k in range(3):
         if k == 0:
@@ -52,17 +53,19 @@ def clip(ax, ay, bx, by, c0x, c0y, c1x, c1y, c2x, c2y, strict):
             px, py, qx, qy = c1x, c1y, c2x, c2y
         else:
             px, py, qx, qy = c2x, c2y, c0x, c0y
-        # inside: cross(q - p, x - p) >= 0 (> 0 if strict), with x = a + s (b - a)
+        # inside: cross(q - p, x - p) >= 0, with x = a + s (b - a)
         ex, ey = qx - px, qy - py
         fa = ex * (ay - py) - ey * (ax - px)
         fb = ex * (by - py) - ey * (bx - px)
-        out_a = fa <= 0.0 if strict else fa < 0.0
-        out_b = fb <= 0.0 if strict else fb < 0.0
-        if out_a and out_b:
+        if fa == 0.0 and fb == 0.0:  # along this side
+            if second or ex * (bx - ax) + ey * (by - ay) <= 0.0:
+                return 1.0, 0.0
+            continue
+        if fa < 0.0 and fb < 0.0:
             return 1.0, 0.0
-        if out_a:
+        if fa < 0.0:
             s0 = max(s0, fa / (fa - fb))
-        elif out_b:
+        elif fb < 0.0:
             s1 = min(s1, fa / (fa - fb))
     return s0, s1
 
