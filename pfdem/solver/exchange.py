@@ -1,9 +1,12 @@
-"""Ghost-node exchange through PETSc: a PetscSection of node dofs on the DMPlex and its
-global-to-local scatter (the point star forest carries the values).
+"""Ghost-node exchange through a PETSc star forest of node values.
 
-Intrinsic model: 6 dofs on every cell (its three own nodes); model "none": 2 dofs on
-every vertex. Each step the owned values are copied into the global vector and
-``DM.globalToLocal`` fills the ghosts; a serial run skips all of it.
+Intrinsic model: 6 values on every cell (its three own nodes, node 3c + k of local cell c);
+model "none": 2 values on every vertex. The DMPlex point star forest says which local cells
+(or vertices) are ghosts and which point of which rank owns each. From it we build, once, a
+star forest whose leaves are the ghosts' values in the model's (nnodes, 2) array and whose
+roots are the owners' values in theirs. Each step one broadcast over it overwrites the ghost
+rows in place: only ghost values travel, owned rows are neither copied nor touched. A serial
+run skips all of it.
 """
 
 from __future__ import annotations
@@ -11,63 +14,63 @@ from __future__ import annotations
 import numpy as np
 
 
-def set_local_section(dm, section) -> None:
-    """``DM.setLocalSection`` (PETSc >= 3.19 petsc4py) or ``setDefaultSection`` (3.18)."""
-    if hasattr(dm, "setLocalSection"):
-        dm.setLocalSection(section)
-    else:
-        dm.setDefaultSection(section)
+def value_star_forest(dm, comm, start: int, end: int, per_point: int):
+    """A star forest over per-point value arrays: the points [start, end) of a stratum carry
+    ``per_point`` values each, stored point by point from index 0 (point p at (p - start) *
+    per_point). Leaves: the ghost points' values; roots: their owners' (found by
+    broadcasting each owned point's position in its stratum over the point star forest, as
+    strata may start at different points on different ranks)."""
+    from mpi4py import MPI
+    from petsc4py import PETSc
 
-
-def global_section(dm):
-    return dm.getGlobalSection() if hasattr(dm, "getGlobalSection") else dm.getDefaultGlobalSection()
+    point_sf = dm.getPointSF()
+    pstart, pend = dm.getChart()
+    _, leaves, remote = point_sf.getGraph()
+    leaves = np.asarray(leaves, np.int64)
+    remote = np.asarray(remote, np.int64).reshape(-1, 2)
+    root = np.full(pend - pstart, -1, np.int64)
+    root[start:end] = np.arange(end - start)
+    leaf = root.copy()
+    point_sf.bcastBegin(MPI.INT64_T, root, leaf, MPI.REPLACE)
+    point_sf.bcastEnd(MPI.INT64_T, root, leaf, MPI.REPLACE)
+    mine = (leaves >= start) & (leaves < end)
+    ghost = leaves[mine] - start  # position in this rank's stratum
+    owner_rank = remote[mine, 0]
+    owner_pos = leaf[leaves[mine]]  # position in the owner's stratum
+    k = np.arange(per_point)
+    local = (per_point * ghost[:, None] + k).ravel()
+    remote_values = np.stack([np.repeat(owner_rank, per_point), (per_point * owner_pos[:, None] + k).ravel()], axis=1)
+    sf = PETSc.SF().create(comm=comm)
+    sf.setGraph(per_point * (end - start), local.astype(PETSc.IntType), remote_values.ravel().astype(PETSc.IntType))
+    sf.setUp()
+    return sf, local
 
 
 class GhostExchange:
-    """Refreshes the ghost entries of a (nnodes, 2) array owned by a :class:`~pfdem.solver.model.Model`."""
+    """Refreshes the ghost rows of a (nnodes, 2) array owned by a :class:`~pfdem.solver.model.Model`."""
 
     def __init__(self, model, comm):
         self.comm = comm
         self.active = comm.size > 1
         if not self.active:
             return
-        from petsc4py import PETSc
+        from mpi4py import MPI
 
         dm = model.part.dm
-        pstart, pend = dm.getChart()
-        section = PETSc.Section().create(comm=dm.comm)  # the global section inherits this communicator
-        section.setChart(pstart, pend)
         if model.intrinsic:
-            points, ndof = range(*dm.getHeightStratum(0)), 6
+            (start, end), per_point = dm.getHeightStratum(0), 6
         else:
-            points, ndof = range(*dm.getDepthStratum(0)), 2
-        for p in points:
-            section.setDof(p, ndof)
-        section.setUp()
-        set_local_section(dm, section)
-        self.dm = dm
-        self.local = dm.createLocalVec()
-        self.glob = dm.createGlobalVec()
-        gsec = global_section(dm)
-        rstart, _ = self.glob.getOwnershipRange()
-        lidx, gidx = [], []
-        for p in points:
-            goff = gsec.getOffset(p)
-            if goff >= 0:
-                loff = section.getOffset(p)
-                lidx.append(np.arange(loff, loff + ndof))
-                gidx.append(np.arange(goff - rstart, goff - rstart + ndof))
-        self.lidx = np.concatenate(lidx) if lidx else np.zeros(0, int)
-        self.gidx = np.concatenate(gidx) if gidx else np.zeros(0, int)
-        if len(self.local.getArray()) != 2 * model.nnodes:
-            raise RuntimeError("the node section does not match the model's node count")
+            (start, end), per_point = dm.getDepthStratum(0), 2
+        if per_point * (end - start) != 2 * model.nnodes:
+            raise RuntimeError("the node values do not match the mesh's points")
+        self.sf, self.ghost_values = value_star_forest(dm, comm, start, end, per_point)
+        self.double = MPI.DOUBLE
+        self.replace = MPI.REPLACE
 
     def refresh(self, values: np.ndarray) -> None:
-        """Overwrite the ghost rows of ``values`` (nnodes, 2) with their owners' values."""
+        """Overwrite the ghost rows of ``values`` (nnodes, 2, C-contiguous) with their owners' values."""
         if not self.active:
             return
         flat = values.reshape(-1)
-        self.glob.getArray()[self.gidx] = flat[self.lidx]
-        self.glob.stateIncrease()  # the array was written through a view
-        self.dm.globalToLocal(self.glob, self.local)
-        flat[:] = self.local.getArray()
+        self.sf.bcastBegin(self.double, flat, flat, self.replace)
+        self.sf.bcastEnd(self.double, flat, flat, self.replace)
