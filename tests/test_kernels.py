@@ -276,3 +276,31 @@ def test_the_cell_pass_is_the_bulk_plus_the_gathered_edge_forces():
     kernels.cell_forces(u, np.arange(40), grad, area, lam, mu, True, slot, side, point_force, couple, f)
     assert np.allclose(f, f_bulk + f_edges, rtol=1e-12, atol=1e-12 * np.abs(f_bulk).max())
     assert np.abs(f_edges).max() > 1e-3 * np.abs(f_bulk).max()  # the edges do contribute
+
+
+def test_the_stable_step_rows_are_the_numpy_element_stiffness_row_sums():
+    """kernels.stiffness_rows (the Gershgorin bound, without per-cell matrices) equals the row
+    sums of |A B^T D B| assembled in numpy, and adds 2 |w (K_n n n^T + K_s t t^T)| per point."""
+    from pfdem.laws.elasticity import cst_stiffness_row_sums
+
+    xy, rng = random_triangles(40, 13)
+    area, grad = cst_gradients(xy)
+    lam, mu = lame(rng.uniform(20e9, 90e9, 40), rng.uniform(0.1, 0.35, 40))
+    nodes = np.arange(120).reshape(40, 3)
+    node_a = np.stack([6 * np.arange(20), 6 * np.arange(20) + 1], axis=1)
+    node_b = node_a + 3
+    angle = rng.random(20) * 2 * np.pi
+    t = np.column_stack([np.cos(angle), np.sin(angle)])
+    n = np.column_stack([t[:, 1], -t[:, 0]])
+    stiffness = rng.uniform(1e14, 1e16, (20, 2))
+    length = rng.uniform(1e-4, 1e-3, 20)
+    rows, springs = np.zeros((120, 2)), np.zeros((120, 2))
+    kernels.stiffness_rows(np.arange(40), nodes, grad, area, lam, mu, np.arange(20), node_a, node_b, n, t, length,
+                           stiffness, rows, springs)
+    assert np.allclose(rows, cst_stiffness_row_sums(grad, area, lam, mu).reshape(-1, 2), rtol=1e-12)
+    k = 0.5 * length[:, None, None] * (stiffness[:, 0, None, None] * n[:, :, None] * n[:, None, :]
+                                       + stiffness[:, 1, None, None] * t[:, :, None] * t[:, None, :])
+    expected = np.zeros((120, 2))
+    for side in (node_a, node_b):
+        np.add.at(expected, side.ravel(), np.repeat(2 * np.abs(k).sum(2), 2, axis=0))
+    assert np.allclose(springs, expected, rtol=1e-12)

@@ -336,6 +336,47 @@ def select(index, mask):
 
 
 @njit(**FAST)
+def stiffness_rows(cells, cell_nodes, grad, area, lam, mu, edges, node_a, node_b, normal, tangent, length,
+                   stiffness, rows, springs):
+    """The Gershgorin row sums sum_j |K_ij| per node and direction, without temporary per-cell
+    matrices: added to ``rows`` (nnodes, 2), those of each listed cell's CST stiffness
+    K_e = A B^T D B (plane strain, cells in the given order); added to ``springs``, those of
+    each listed cohesive edge's two point springs k = w (K_n n n^T + K_s t t^T) between its A
+    and B nodes (row sum 2 |k| on each), w = L / 2. A node has at most two points, so its
+    ``springs`` entry is the same whatever the order of the edges."""
+    bm = np.zeros((3, 6))
+    for c in cells:
+        for i in range(3):
+            bm[0, 2 * i] = grad[c, i, 0]
+            bm[1, 2 * i + 1] = grad[c, i, 1]
+            bm[2, 2 * i] = grad[c, i, 1]
+            bm[2, 2 * i + 1] = grad[c, i, 0]
+        m2 = lam[c] + 2.0 * mu[c]
+        for r in range(6):
+            # (D B)[:, r] for the plane-strain D
+            d0 = m2 * bm[0, r] + lam[c] * bm[1, r]
+            d1 = lam[c] * bm[0, r] + m2 * bm[1, r]
+            d2 = mu[c] * bm[2, r]
+            total = 0.0
+            for q in range(6):
+                total += abs(area[c] * (bm[0, q] * d0 + bm[1, q] * d1 + bm[2, q] * d2))
+            rows[cell_nodes[c, r // 2], r % 2] += total
+    for e in edges:
+        nx, ny, tx, ty = normal[e, 0], normal[e, 1], tangent[e, 0], tangent[e, 1]
+        w = 0.5 * length[e]
+        kn, ks = stiffness[e, 0], stiffness[e, 1]
+        kxx = w * (kn * nx * nx + ks * tx * tx)
+        kxy = w * (kn * nx * ny + ks * tx * ty)
+        kyy = w * (kn * ny * ny + ks * ty * ty)
+        rx = 2.0 * (abs(kxx) + abs(kxy))
+        ry = 2.0 * (abs(kxy) + abs(kyy))
+        for p in range(2):
+            for n in (node_a[e, p], node_b[e, p]):
+                springs[n, 0] += rx
+                springs[n, 1] += ry
+
+
+@njit(**FAST)
 def corner_nodes(cells):
     """The nodes 3c, 3c + 1, 3c + 2 of the given cells (a node per cell corner)."""
     out = np.empty(3 * len(cells), cells.dtype)

@@ -28,7 +28,7 @@ import time
 import numpy as np
 
 from pfdem.laws import cohesive as law
-from pfdem.laws.elasticity import (corotational_strain, cst_gradients, cst_stiffness_row_sums, cst_strain, lame,
+from pfdem.laws.elasticity import (corotational_strain, cst_gradients, cst_strain, lame,
                                    plane_strain_stress, rotate_stress)
 from pfdem.mesh.topology import BOREHOLE, GRAIN_BOUNDARY, INTRAGRANULAR
 from pfdem.solver import kernels
@@ -114,7 +114,10 @@ class Model:
         self.ncoh = 0
         self.coh_active = np.zeros(0, np.int64)
         self.n_full = self.n_open = 0
-        if not self.intrinsic:
+        if not self.intrinsic:  # no cohesive edges: empty arrays where the kernels take them
+            self.nodeA = self.nodeB = np.zeros((0, 2), np.int64)
+            self.coh_n = self.coh_t = self.coh_stiffness = np.zeros((0, 2))
+            self.coh_length = np.zeros(0)
             return
         inner = np.flatnonzero(np.isin(part.edge_kind, (INTRAGRANULAR, GRAIN_BOUNDARY)))
         cells, found = part.local_cells(part.edge_cells[inner])
@@ -395,25 +398,16 @@ class Model:
     # -------------------------------------------------------------- stable step
     def stiffness_bound(self, contact_rows=None) -> float:
         """Largest omega^2 <= max_i sum_j |K_ij| / m_i (Gershgorin, per node and direction) on this
-        rank; ``contact_rows`` (per node) adds the contact springs that may act on a node."""
+        rank: the bulk, the cohesive springs of the edges still in the kernel (released ones only
+        soften) and ``contact_rows`` (per node), the contact springs that may act on a node."""
         rows = np.zeros((self.nnodes, 2))
         if contact_rows is not None:
             rows += contact_rows[:, None]
-        cells = self.bulk_cells
-        rs = cst_stiffness_row_sums(self.grad[cells], self.area[cells], self.lam[cells], self.mu[cells])
-        np.add.at(rows, self.cell_nodes[cells].ravel(), rs.reshape(-1, 2))
-        if self.ncoh:
-            # Spring k = w (K_n n n^T + K_s t t^T) between the A and B nodes: row sum 2 |k| per row;
-            # edges released to contact no longer count.
-            e = self.coh_active
-            pts = np.stack([2 * e, 2 * e + 1], axis=1).ravel()
-            n = np.repeat(self.coh_n[e], 2, axis=0)
-            t = np.repeat(self.coh_t[e], 2, axis=0)
-            k = self.weight[pts, None, None] * (self.kn[pts, None, None] * n[:, :, None] * n[:, None, :]
-                                                + self.ks[pts, None, None] * t[:, :, None] * t[:, None, :])
-            rs = 2 * np.abs(k).sum(2)
-            np.add.at(rows, self.nodeA[e].ravel(), rs)
-            np.add.at(rows, self.nodeB[e].ravel(), rs)
+        springs = np.zeros((self.nnodes, 2))
+        kernels.stiffness_rows(self.bulk_cells, self.cell_nodes, self.grad, self.area, self.lam, self.mu,
+                               self.coh_active, self.nodeA, self.nodeB, self.coh_n, self.coh_t, self.coh_length,
+                               self.coh_stiffness, rows, springs)
+        rows += springs
         adv = self.advanced
         if len(adv) == 0:
             return 0.0

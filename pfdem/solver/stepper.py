@@ -187,7 +187,8 @@ class Simulation:
             t0 = time.perf_counter()
             if contact.friction > 0:  # the last step's displacement of every local node (ghosts too)
                 np.subtract(u, self.u_prev, out=self.slip)
-            self.w_friction += contact.forces(u, self.slip, self.dt, f_int)
+            slip = self.slip if self.slip is not None else u  # read only with friction
+            self.w_friction += contact.forces(u, slip, self.dt, f_int)
             clock["contact"] += time.perf_counter() - t0
         full = m.newly_full_edges(t) if became_full else ()
         if contact.enabled:
@@ -264,8 +265,10 @@ class Simulation:
         self.area_unit = math.pi * max(g.inner_radius, 1e-9) ** 2 * 2.0**-52
         self.area0 = self.hole_area(np.zeros_like(m.X))
         u = np.zeros((m.nnodes, 2))
-        self.u_prev = u.copy()  # u of the previous step on every local node (friction slip)
-        self.slip = np.zeros_like(u)  # u - u_prev, formed only when there is friction
+        # u of the previous step on every local node, and u - u_prev: friction's slip, only with friction.
+        friction = self.contact.enabled and self.contact.friction > 0
+        self.u_prev = u.copy() if friction else None
+        self.slip = np.zeros_like(u) if friction else None
         self.w_friction = 0.0  # friction work of the counted contact pairs
         adv = m.advanced
         inv_mass = np.zeros(m.nnodes)
@@ -280,6 +283,7 @@ class Simulation:
         f, wall, p, _ = self.forces(u, 0.0, ratio)
         acc = f * inv_mass[:, None]
         v_half = v0 + 0.5 * dt * acc
+        del acc
         w_ext = 0.0
         w_coh = 0.0  # energy dissipated by damage growth on owned edges
         w_visc = 0.0  # energy dissipated by viscous damping
@@ -296,7 +300,6 @@ class Simulation:
             du = np.zeros_like(u)
             v_now = np.zeros_like(u)
             contact = self.contact
-            friction = contact.enabled and contact.friction > 0
             clock = self.clock
             # The steps come in segments of equal dt (one with a fixed step): t = t_seg + (k + 1) dt.
             t_seg, n_seg, seg_steps = 0.0, 0, nsteps
