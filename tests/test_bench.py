@@ -33,6 +33,32 @@ def test_bench_stability_long_run_keeps_the_energy(tmp_path):
     assert max(drift) - min(drift) < 1e-3
 
 
+def test_bench_speed_splits_the_loop_by_phase_against_the_roofline(tmp_path):
+    r = run_pfdem("bench", "speed", "-o", str(tmp_path), "-q", "--cases", "paper-1us", "--ranks", "1", "--repeat", "1")
+    assert r.returncode == 0, r.stderr
+    (row,) = rows(tmp_path / "speed_summary.csv")
+    phases = {k: float(v) for k, v in row.items() if k.endswith("_s") and k[:-2] in
+              ("bulk", "cohesive", "search", "contact", "load", "exchange", "active", "drift", "kick", "output", "other")}
+    assert len(phases) == 11 and phases["bulk_s"] > 0 and phases["cohesive_s"] > 0
+    assert sum(phases.values()) <= float(row["stepping_s"]) * 1.01
+    # The active set skipped part of the first microsecond, and the computed rate says so.
+    assert 0 < float(row["skipped_fraction"]) < 1
+    assert float(row["computed_cell_steps_per_s_per_core"]) < float(row["cell_steps_per_s_per_core"])
+    assert 0 < float(row["fraction_of_roofline"]) < 1
+    assert (tmp_path / "speed.png").stat().st_size > 10_000 and (tmp_path / "roofline.json").is_file()
+
+
+def test_the_kernel_timings_script_runs_on_the_current_kernels():
+    """pfdem.bench.kernels calls the kernels directly: it must follow their signatures."""
+    import subprocess
+    import sys
+
+    r = subprocess.run([sys.executable, "-m", "pfdem.bench.kernels"], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    for line in ("edge pass", "cell pass", "drift+kick"):
+        assert line in r.stdout and "ns per" in r.stdout
+
+
 def test_bench_refuses_an_unknown_family_with_one_line():
     r = run_pfdem("bench", "stability", "-o", "unused", "--families", "cfl,wobble")
     assert r.returncode == 2 and "--families = 'cfl,wobble'" in r.stderr and "Traceback" not in r.stderr

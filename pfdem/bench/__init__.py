@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import argparse
+import csv
 from pathlib import Path
 
 from pfdem.sweep import atomic_csv
@@ -13,6 +14,14 @@ def write_table(path: Path, rows: list[dict], columns=None) -> None:
     """rows (dicts) as a CSV table at path, written whole and then moved into place; the columns
     default to every key, in the order first seen."""
     atomic_csv(path, list(columns or dict.fromkeys(k for r in rows for k in r)), rows)
+
+
+def read_table(path: Path) -> list[dict]:
+    """The rows of a CSV table (strings), or none if the file is missing."""
+    if not path.is_file():
+        return []
+    with open(path) as f:
+        return list(csv.DictReader(f))
 
 
 def table(doc: str, option: str, default: str, parse, run_once, columns) -> None:

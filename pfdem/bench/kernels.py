@@ -61,7 +61,7 @@ def main() -> None:
                                                      m.corotational, f))
     print(f"cell pass   {1e3 * cells:8.2f} ms  {1e9 * cells / ncell:6.1f} ns per cell")
     nodes = median_s(lambda: (kernels.drift(m.advanced, u, v, du, 1e-12),
-                              kernels.kick(m.advanced, f, f, f, du, inv, v, vn, 1e-12)))
+                              kernels.kick(m.advanced, f, inv, v, vn, 1e-12)))
     print(f"drift+kick  {1e3 * nodes:8.2f} ms  {1e9 * nodes / len(m.advanced):6.1f} ns per node")
     print(f"zeros       {1e3 * median_s(lambda: np.zeros((m.nnodes, 2))):8.2f} ms")
 

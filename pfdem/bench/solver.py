@@ -36,6 +36,8 @@ CASES = {
 # themselves, and what the active set saves.
 CASES["200k-full"] = CASES["200k"] + ["--set", "solver.active_set=false"]
 CASES["paper-full"] = CASES["paper"] + ["--set", "solver.active_set=false"]
+# The first microsecond of the paper baseline: a quick check that the benchmark runs.
+CASES["paper-1us"] = ["--set", "t_end=1e-6"]
 
 
 def run_once(case: str, ranks: int) -> dict:

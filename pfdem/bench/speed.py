@@ -18,7 +18,8 @@ of its per-cell, per-edge and per-node arrays), over the memory bandwidth measur
 numpy copy-add of 160 MB (three streams), is the throughput a memory-bound loop cannot exceed.
 Memory per cell is the slope of peak memory between the smallest and the largest case.
 
-Writes OUT/speed.csv (every run), OUT/speed_summary.csv (medians) and OUT/roofline.json.
+Writes OUT/speed.csv (every run), OUT/speed_summary.csv (medians), OUT/roofline.json and
+OUT/speed.png (seconds per phase of each row; per-core throughput against the roofline).
 """
 
 from __future__ import annotations
@@ -30,7 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pfdem.bench import write_table
+from pfdem.bench import read_table, write_table
 from pfdem.bench.solver import run_once
 
 PHASES = ("bulk", "cohesive", "search", "contact", "load", "exchange", "active", "drift", "kick", "output", "other")
@@ -111,4 +112,40 @@ def run(out: Path, cases, ranks_list, repeat: int = 3, say=print) -> list[dict]:
     write_table(out / "speed_summary.csv", summary)
     if memory:
         say(f"  memory: {memory['kb_per_cell']:.2f} KB per cell above the smallest case")
+    say(f"  wrote {plot(out)}")
     return summary
+
+
+def plot(out: Path) -> Path:
+    """speed.png from OUT/speed_summary.csv: the loop's seconds by phase for each case and rank
+    count, and the computed cell-steps per second per core against the roofline."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from pfdem.plot import save
+
+    rows = read_table(out / "speed_summary.csv")
+    labels = [f"{r['case']}, {r['ranks']} rank{'s' if r['ranks'] != '1' else ''}" for r in rows]
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(14, 0.6 * len(rows) + 2.2), dpi=100)
+    left = np.zeros(len(rows))
+    colours = plt.get_cmap("tab20").colors
+    for k, phase in enumerate(PHASES):
+        width = np.array([float(r.get(f"{phase}_s") or 0.0) for r in rows])
+        ax.barh(labels, width, left=left, color=colours[k % len(colours)], label=phase)
+        left += width
+    ax.invert_yaxis()
+    ax.set_xlabel("seconds in the time loop (slowest rank per phase)")
+    ax.legend(fontsize=7, ncol=4, loc="lower right")
+    computed = [float(r["computed_cell_steps_per_s_per_core"]) for r in rows]
+    roof = [float(r["roofline_cell_steps_per_s_per_core"]) for r in rows]
+    y = np.arange(len(rows))
+    bx.barh(y, roof, color="0.85", label="roofline (bytes per cell-step / bandwidth)")
+    bx.barh(y, computed, color="tab:blue", label="computed cell-steps/s per core")
+    bx.axvline(1e7, color="tab:red", ls="--", lw=0.8, label="target 1e7")
+    bx.set_yticks(y, labels)
+    bx.invert_yaxis()
+    bx.set_xlabel("cell-steps per second per core")
+    bx.legend(fontsize=7, loc="lower right")
+    return save(fig, out / "speed.png")

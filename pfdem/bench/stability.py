@@ -34,7 +34,6 @@ max_abs_balance, message), OUT/cfl_limits.csv, OUT/long_drift.csv and stability.
 
 from __future__ import annotations
 
-import csv
 import json
 import subprocess
 import sys
@@ -43,7 +42,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pfdem.bench import write_table
+from pfdem.bench import read_table, write_table
 from pfdem.bench.accuracy import never_breaking, pulse_ring, pulse_table
 
 BALANCE_OK = 0.05
@@ -183,13 +182,6 @@ def long_family(work: Path, pulse: Path, t_end: float, say) -> tuple[list[dict],
     return rows, drift
 
 
-def read_csv(path: Path) -> list[dict]:
-    if not path.is_file():
-        return []
-    with open(path) as f:
-        return list(csv.DictReader(f))
-
-
 def plot(out: Path) -> Path:
     """stability.png from OUT's tables: the cfl scan, the penalty and pressure sweeps, the long run."""
     import matplotlib
@@ -199,7 +191,7 @@ def plot(out: Path) -> Path:
 
     from pfdem.plot import save
 
-    rows, drift = read_csv(out / "stability.csv"), read_csv(out / "long_drift.csv")
+    rows, drift = read_table(out / "stability.csv"), read_table(out / "long_drift.csv")
     fig, axes = plt.subplots(1, 4, figsize=(20, 4.6), dpi=100)
     colour = {"stable": "tab:green", "unbalanced": "tab:orange", "stopped": "tab:red", "refused": "tab:purple"}
     for k, name in enumerate(dict.fromkeys(r["case"] for r in rows if r["family"] == "cfl")):
