@@ -304,3 +304,25 @@ def test_the_stable_step_rows_are_the_numpy_element_stiffness_row_sums():
     for side in (node_a, node_b):
         np.add.at(expected, side.ravel(), np.repeat(2 * np.abs(k).sum(2), 2, axis=0))
     assert np.allclose(springs, expected, rtol=1e-12)
+
+
+def test_the_strain_energy_kernel_is_the_numpy_strain_energy():
+    """kernels.strain_energy (energy.csv's strain column, no temporaries) against the numpy CST:
+    small motion, and a finite deformation turned by 2.5 rad (co-rotation: the same energy)."""
+    xy, rng = random_triangles(40, 14)
+    X = xy.reshape(-1, 2)
+    area, grad = cst_gradients(xy)
+    lam, mu = lame(np.full(40, 60e9), np.full(40, 0.25))
+    nodes = np.arange(120).reshape(40, 3)
+    cells = np.arange(40)
+    for scale in (1e-8, 1e-4):
+        u = rng.normal(size=(120, 2)) * scale
+        strain, _ = corotational_strain(grad, (X + u)[nodes])
+        expected = strain_energy(area, strain, plane_strain_stress(strain, lam, mu))
+        assert np.isclose(kernels.strain_energy(u, nodes, cells, grad, area, lam, mu, True), expected, rtol=1e-7)
+        small = cst_strain(grad, u[nodes])
+        assert np.isclose(kernels.strain_energy(u, nodes, cells, grad, area, lam, mu, False),
+                          strain_energy(area, small, plane_strain_stress(small, lam, mu)), rtol=1e-12)
+        rot = np.array([[np.cos(2.5), -np.sin(2.5)], [np.sin(2.5), np.cos(2.5)]])
+        turned = (X + u) @ rot.T - X
+        assert np.isclose(kernels.strain_energy(turned, nodes, cells, grad, area, lam, mu, True), expected, rtol=1e-7)

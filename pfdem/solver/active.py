@@ -37,14 +37,14 @@ from pfdem.solver.kernels import FAST, select
 def csr(pairs: np.ndarray, n: int):
     """Symmetric adjacency (row pointers, columns) of n items from an (m, 2) list of pairs."""
     if len(pairs) == 0:
-        return np.zeros(n + 1, np.int64), np.zeros(0, np.int64)
+        return np.zeros(n + 1, np.int64), np.zeros(0, np.int32)
     a = np.concatenate([pairs[:, 0], pairs[:, 1]])
     b = np.concatenate([pairs[:, 1], pairs[:, 0]])
     order = np.lexsort((b, a))
     a, b = a[order], b[order]
     ptr = np.zeros(n + 1, np.int64)
     np.cumsum(np.bincount(a, minlength=n), out=ptr[1:])
-    return ptr, b.astype(np.int64)
+    return ptr, b.astype(np.int32)
 
 
 @njit(**FAST)
@@ -111,7 +111,7 @@ class ActiveSet:
             order = np.argsort(cells_edges, kind="stable")
             self.edge_ptr = np.zeros(ncell + 1, np.int64)
             np.cumsum(np.bincount(cells_edges, minlength=ncell), out=self.edge_ptr[1:])
-            self.edge_of = edge_ids[order].astype(np.int64)
+            self.edge_of = edge_ids[order].astype(np.int32)
             self.nbr_ptr, self.nbr = csr(np.asarray(pairs, np.int64), ncell)
         else:
             # Cells sharing a vertex: the pattern of C C^T, C the cell-vertex incidence.
@@ -122,9 +122,9 @@ class ActiveSet:
                              shape=(ncell, m.nnodes))
             adj = (inc @ inc.T).tocsr()
             adj.sort_indices()
-            self.nbr_ptr, self.nbr = adj.indptr.astype(np.int64), adj.indices.astype(np.int64)
+            self.nbr_ptr, self.nbr = adj.indptr.astype(np.int64), adj.indices.astype(np.int32)
             self.edge_ptr = np.zeros(ncell + 1, np.int64)
-            self.edge_of = np.zeros(0, np.int64)
+            self.edge_of = np.zeros(0, np.int32)
         self.live = np.zeros(ncell, bool)
         self.active = np.zeros(ncell, bool)
         self.tested = np.zeros(ncell, bool)

@@ -118,7 +118,7 @@ class Contact:
         ca, cb = m.coh_cells[:, 0], m.coh_cells[:, 1]
         vp, vq = m.coh_vertices[:, 0], m.coh_vertices[:, 1]
         self.coh_sides = np.stack([local_edge_index(part.cell_vertices[ca], vp, vq),
-                                   local_edge_index(part.cell_vertices[cb], vp, vq)], axis=1)
+                                   local_edge_index(part.cell_vertices[cb], vp, vq)], axis=1).astype(np.int8)
         # Cohesive edges by the pair of cells they join, and whether each is still in the kernel.
         key = self._cell_pair_key(m.coh_cells[:, 0], m.coh_cells[:, 1])
         self.bond_order = np.argsort(key)
@@ -138,7 +138,7 @@ class Contact:
         verts = part.cell_vertices.ravel()
         order = np.argsort(verts, kind="stable")
         self.star_vertex = verts[order]
-        self.star_cell = order // 3
+        self.star_cell = (order // 3).astype(np.int32)
 
     def _cell_pair_key(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         """One integer per unordered pair of local cells (the bond lookup's key)."""
@@ -198,7 +198,7 @@ class Contact:
         cells = m.coh_cells[edges].ravel()
         before = self.mask[cells].copy()
         for side in range(2):
-            np.bitwise_or.at(self.mask, m.coh_cells[edges, side], np.left_shift(1, self.coh_sides[edges, side]))
+            np.bitwise_or.at(self.mask, m.coh_cells[edges, side], np.left_shift(1, self.coh_sides[edges, side].astype(np.int64)))
         self.new_faces.append(cells[self.mask[cells] != before])
 
     def released(self, edges: np.ndarray) -> None:

@@ -28,36 +28,54 @@ FAST = dict(cache=True, error_model="numpy")
 
 
 @njit(inline="always", **FAST)
-def first_piola(h00, h01, h10, h11, lam, mu, corotational):
-    """First Piola stress P of a CST from its displacement gradient H = sum_i u_i (x) grad N_i.
+def biot_strain(h00, h01, h10, h11, corotational):
+    """The strain of a CST and its rotation (cos, sin) from its displacement gradient
+    H = sum_i u_i (x) grad N_i, as [e_xx, e_yy, g_xy].
 
     Co-rotational: F = I + H, R(theta) its polar rotation with cos theta = a / r,
     sin theta = b / r (a = F_00 + F_11, b = F_10 - F_01, r = sqrt(a^2 + b^2)), Biot strain
-    e = R^T F - I, s = D e (plane-strain Hooke) and P = R s: exact under any rigid rotation,
-    the small-strain CST for small ones. Written in H, with cos theta - 1 = -b^2 / ((a + r) r),
-    so that no reference position enters and H = 0 gives P = 0 exactly (a cell at rest is
-    at rest to the last bit, which the active set relies on); past a quarter turn (a <= 0)
-    cos theta - 1 is formed directly, where it does not cancel. Otherwise the linear
-    small-strain CST, e = sym(H).
+    e = R^T F - I: zero under any rigid rotation, the small strain for small ones. Written in
+    H, with cos theta - 1 = -b^2 / ((a + r) r), so that no reference position enters and
+    H = 0 gives e = 0 exactly (a cell at rest is at rest to the last bit, which the active
+    set relies on); past a quarter turn (a <= 0) cos theta - 1 is formed directly, where it
+    does not cancel. Otherwise the small strain e = sym(H) and no rotation.
     """
     if corotational:
         a = 2.0 + h00 + h11
         b = h10 - h01
         r = math.sqrt(a * a + b * b)
         cs, sn = a / r, b / r
-        # cos theta - 1 without cancellation: near theta = 0 from b^2, past a quarter turn directly.
         cm1 = -b * b / ((a + r) * r) if a > 0.0 else cs - 1.0
-        exx = cm1 + cs * h00 + sn * h10
-        eyy = cm1 + cs * h11 - sn * h01
-        gxy = cs * (h01 + h10) + sn * (h11 - h00)
-    else:
-        cs, sn = 1.0, 0.0
-        exx, eyy, gxy = h00, h11, h01 + h10
+        return cs, sn, cm1 + cs * h00 + sn * h10, cm1 + cs * h11 - sn * h01, cs * (h01 + h10) + sn * (h11 - h00)
+    return 1.0, 0.0, h00, h11, h01 + h10
+
+
+@njit(inline="always", **FAST)
+def hooke(exx, eyy, gxy, lam, mu):
+    """Plane-strain stress [s_xx, s_yy, s_xy] of the strain [e_xx, e_yy, g_xy]."""
     m2 = lam + 2.0 * mu
-    sxx = m2 * exx + lam * eyy
-    syy = lam * exx + m2 * eyy
-    sxy = mu * gxy
+    return m2 * exx + lam * eyy, lam * exx + m2 * eyy, mu * gxy
+
+
+@njit(inline="always", **FAST)
+def first_piola(h00, h01, h10, h11, lam, mu, corotational):
+    """First Piola stress P = R s of a CST, s = D e of its :func:`biot_strain` (the stress
+    whose work is the strain energy of e for an isotropic law)."""
+    cs, sn, exx, eyy, gxy = biot_strain(h00, h01, h10, h11, corotational)
+    sxx, syy, sxy = hooke(exx, eyy, gxy, lam, mu)
     return cs * sxx - sn * sxy, cs * sxy - sn * syy, sn * sxx + cs * sxy, sn * sxy + cs * syy
+
+
+@njit(**FAST)
+def strain_energy(u, cell_nodes, cells, grad, area, lam, mu, corotational):
+    """U = sum over the listed cells of A s:e / 2, with the strain of :func:`biot_strain`."""
+    total = 0.0
+    for c in cells:
+        h00, h01, h10, h11 = _gradient(u, cell_nodes[c], grad[c])
+        _, _, exx, eyy, gxy = biot_strain(h00, h01, h10, h11, corotational)
+        sxx, syy, sxy = hooke(exx, eyy, gxy, lam[c], mu[c])
+        total += 0.5 * area[c] * (sxx * exx + syy * eyy + sxy * gxy)
+    return total
 
 
 @njit(inline="always", **FAST)

@@ -39,7 +39,7 @@ from mpi4py import MPI
 
 from pfdem import fracture
 from pfdem.errors import InstabilityError, PfdemError
-from pfdem.laws.elasticity import strain_energy, von_mises
+from pfdem.laws.elasticity import von_mises
 from pfdem.laws.loads import make_load
 from pfdem.mesh.topology import GRAIN_BOUNDARY, INTRAGRANULAR, point_in_triangles
 from pfdem.output.fields import FieldWriter
@@ -295,6 +295,7 @@ class Simulation:
             next_hist = hevery
             self._frame(writer, 0.0, u, v0)
             self._history(hist, 0.0, 0, u, v0, w_ext, 0.0, ratio, p)
+            del v0  # not needed again (memory)
             t_start = time.perf_counter()
             last_report = t_start
             du = np.zeros_like(u)
@@ -395,8 +396,7 @@ class Simulation:
         adv = m.advanced
         kinetic = 0.5 * float(np.sum(m.mass[adv, None] * v[adv] ** 2))
         cells = m.owned_cells
-        strain, local, _ = m.bulk_state(u, cells)
-        strain_e = strain_energy(m.area[cells], strain, local)
+        strain_e = kernels.strain_energy(u, m.cell_nodes, cells, m.grad, m.area, m.lam, m.mu, m.corotational)
         coh_e = m.cohesive_energy() if m.ncoh else 0.0
         penalty = self.contact.potential if self.contact.on else 0.0
         friction = self.w_friction
