@@ -233,3 +233,30 @@ def test_overlap_of_triangles_with_coincident_sides_takes_each_boundary_segment_
         g[first], g[second] = grad[:3], grad[3:]
         assert np.allclose(g.sum(0), 0.0, atol=1e-15)
         assert abs(np.sum(x[:, 0] * g[:, 1] - x[:, 1] * g[:, 0])) < 1e-15
+
+
+def test_the_separating_axis_test_rejects_exactly_the_pairs_without_overlap():
+    """contact.separated (the cheap rejection before clipping) says separated only when the
+    intersection has no area, and for two triangles also whenever it has none (a separating
+    line always runs along a side): random pairs and neighbours sharing a side."""
+    from shapely.geometry import Polygon
+
+    from pfdem.laws.contact import separated
+
+    rng = np.random.default_rng(21)
+    a, b = np.arange(3), np.arange(3, 6)
+    rejected = 0
+    for k in range(400):
+        x = rng.random((6, 2))
+        if k % 2:  # neighbours sharing a side, as cells of a mesh do
+            x[3], x[4] = x[1], x[0]
+        for tri in (x[:3], x[3:]):
+            if np.cross(tri[1] - tri[0], tri[2] - tri[0]) < 0:
+                tri[[1, 2]] = tri[[2, 1]]
+        area = Polygon(x[:3]).intersection(Polygon(x[3:])).area
+        if separated(x, a, b):
+            rejected += 1
+            assert area < 1e-15
+        else:
+            assert area > 1e-12
+    assert rejected > 100

@@ -70,6 +70,28 @@ def clip(ax, ay, bx, by, c0x, c0y, c1x, c1y, c2x, c2y, second):
     return s0, s1
 
 
+@njit(cache=True, inline="always")
+def separated(x, cn_a, cn_b):
+    """Whether a side of one ccw triangle has the whole other triangle on or outside its line
+    (cross(q - p, v - p) <= 0 for its three vertices v): then the overlap has no area, and
+    the clipping need not run (the separating-axis test on the six side normals)."""
+    for side in range(2):
+        me = cn_a if side == 0 else cn_b
+        other = cn_b if side == 0 else cn_a
+        for k in range(3):
+            p, q = me[k], me[(k + 1) % 3]
+            ex, ey = x[q, 0] - x[p, 0], x[q, 1] - x[p, 1]
+            outside = True
+            for j in range(3):
+                v = other[j]
+                if ex * (x[v, 1] - x[p, 1]) - ey * (x[v, 0] - x[p, 0]) > 0.0:
+                    outside = False
+                    break
+            if outside:
+                return True
+    return False
+
+
 @njit(cache=True)
 def overlap(x, cn_a, cn_b, grad, cen):
     """Overlap area A of two ccw triangles (node indices cn_a, cn_b in x), its gradient

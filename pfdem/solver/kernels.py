@@ -19,7 +19,7 @@ import numpy as np
 from numba import njit
 
 from pfdem.laws.cohesive import damage_from_ratio, initiation_ratio, normal_scalar, shear_scalar
-from pfdem.laws.contact import barycentric, friction_force, overlap
+from pfdem.laws.contact import barycentric, friction_force, overlap, separated
 
 
 #: Compiled as numpy does (no ZeroDivisionError checks): every division in these kernels is by
@@ -282,6 +282,8 @@ def contact_forces(u, X, du, pair_a, pair_b, pair_bond, bond_active, pair_kappa,
                 or max(x[3, 0], x[4, 0], x[5, 0]) <= min(x[0, 0], x[1, 0], x[2, 0])
                 or max(x[0, 1], x[1, 1], x[2, 1]) <= min(x[3, 1], x[4, 1], x[5, 1])
                 or max(x[3, 1], x[4, 1], x[5, 1]) <= min(x[0, 1], x[1, 1], x[2, 1])):
+            continue
+        if separated(x, local_a, local_b):
             continue
         area = overlap(x, local_a, local_b, grad, cen)
         if area <= 0.0:
