@@ -73,7 +73,8 @@ def parser() -> argparse.ArgumentParser:
     stab.add_argument("-q", "--quiet", action="store_true", help="print only errors")
     speed = bench_sub.add_parser("speed", help="time-loop throughput by phase, memory, the roofline (medians)")
     speed.add_argument("-o", "--output", required=True, metavar="OUT", help="output folder")
-    speed.add_argument("--cases", default="paper,200k", help="comma-separated: paper, paper-adaptive, paper-nocontact, 200k")
+    speed.add_argument("--cases", default="paper,200k",
+                       help="comma-separated: paper, paper-adaptive, paper-nocontact, paper-full, paper-1us, 200k, 200k-full")
     speed.add_argument("--ranks", default="1,2", help="comma-separated rank counts")
     speed.add_argument("--repeat", default="3", help="runs per case and rank count (the median is reported)")
     speed.add_argument("-q", "--quiet", action="store_true", help="print only errors")
