@@ -11,12 +11,13 @@ Layout (``interfaces.model = "intrinsic"``): every triangle has its own three no
 cells: a continuous elastic mesh with no cohesive arrays at all.
 
 Each rank advances the nodes of its owned cells (intrinsic) or its owned vertices
-(none); ghost nodes are received every step through PETSc's global-to-local scatter.
-Every force on an advanced node is computed by exactly one rank: bulk forces of
-owned cells (intrinsic) or of all local cells (none, whose owned vertices have their
-whole star locally), cohesive forces of every edge with both cells local (edges on a
-partition boundary are evaluated identically on both ranks; each rank applies only
-the half that acts on its own nodes), and borehole pressure of edges of local cells.
+(none); ghost nodes are received every step over a star forest of node values
+(pfdem.solver.exchange). Every force on an advanced node is computed by exactly one
+rank: bulk forces of owned cells (intrinsic) or of all local cells (none, whose owned
+vertices have their whole star locally), cohesive forces of every edge with both cells
+local (edges on a partition boundary are evaluated identically on both ranks; each rank
+reads only the points that act on its own nodes), and borehole pressure of edges of
+local cells.
 Energies sum owned cells, owned edges and advanced nodes only, so that a global sum
 counts each once.
 """
