@@ -93,6 +93,21 @@ def mark_all_live(cells, live, active, tested, nbr_ptr, nbr, edge_ptr, edge_of, 
     return woke
 
 
+@njit(**FAST)
+def waiting_cells(tested, live, is_ghost):
+    """The cells to test next step: tested (or ghost) and not yet live; and how many are live."""
+    out = np.empty(len(live), np.int64)
+    k = 0
+    nlive = 0
+    for c in range(len(live)):
+        if live[c]:
+            nlive += 1
+        elif tested[c] or is_ghost[c]:
+            out[k] = c
+            k += 1
+    return out[:k], nlive
+
+
 class ActiveSet:
     """The live and active cells of one rank, and the model's force passes restricted to them."""
 
@@ -129,7 +144,7 @@ class ActiveSet:
         self.active = np.zeros(ncell, bool)
         self.tested = np.zeros(ncell, bool)
         self.edge_on = np.zeros(max(m.ncoh, 0), bool)
-        self.ghosts = np.flatnonzero(~part.owned)
+        self.is_ghost = ~part.owned
         self.ncell = ncell
         self._apply()
 
@@ -157,13 +172,11 @@ class ActiveSet:
     def _apply(self) -> None:
         """Hand the model its cells, edges and nodes, and list the cells to test next step."""
         m = self.model
-        self.nlive = int(self.live.sum())
+        # The other rank may move any ghost: ghosts are tested until live.
+        self.test, self.nlive = waiting_cells(self.tested, self.live, self.is_ghost)
         if self.nlive == self.ncell:  # every local cell moves: compute everything from now on
             m.compute_only(m.bulk_cells, None)
             self.on = False
             return
         keep = self.active if self.intrinsic else self.live
         m.compute_only(select(m.bulk_cells, keep), self.edge_on if self.intrinsic else None)
-        waiting = self.tested & ~self.live
-        waiting[self.ghosts] = ~self.live[self.ghosts]  # the other rank may move any ghost
-        self.test = np.flatnonzero(waiting)
