@@ -67,11 +67,6 @@ class BrokenEdges:
     length: np.ndarray
 
 
-def outer_radius(shape: str, outer_radius, size) -> float:
-    """The specimen radius the zones run to: the ring's outer radius, or half the block's smaller side."""
-    return float(outer_radius) if shape == "ring" else float(min(size)) / 2
-
-
 def crushed_radius(r_all: np.ndarray, r_broken: np.ndarray, inner: float, outer: float, comm, bins: int = BINS) -> float:
     """Outer radius of the run of radial bins from the wall in which more than half the edges are broken.
 

@@ -115,6 +115,7 @@ def edge_zone_classes(out: Path, frame: int = -1):
     class (pfdem.fracture.edge_zones) and the zone figures, from fields.h5 and scene.toml. The
     file keeps each edge's end points; equal coordinates are one mesh vertex."""
     from pfdem import fracture
+    from pfdem.microstructure.specimen import specimen_radius
 
     edges = cohesive_frame(out, frame)
     if edges is None:
@@ -124,7 +125,7 @@ def edge_zone_classes(out: Path, frame: int = -1):
     _, vertices = np.unique(xy.reshape(-1, 2), axis=0, return_inverse=True)
     g = scene_value(out / "scene.toml", "geometry")
     center = np.asarray(g["center"], float)
-    outer = fracture.outer_radius(g["shape"], g.get("outer_radius"), g.get("size"))
+    outer = specimen_radius(g["shape"], g.get("outer_radius"), g.get("size"))
     mid = xy.mean(1)
     z, classes = fracture.edge_zones(np.hypot(*(mid - center).T), broken, xy, vertices.reshape(-1, 2),
                                      np.linalg.norm(xy[:, 1] - xy[:, 0], axis=1), center, g["inner_radius"], outer)

@@ -15,13 +15,13 @@ from __future__ import annotations
 import numpy as np
 
 from pfdem.errors import MeshError
-from pfdem.microstructure.specimen import Circle, Piece
+from pfdem.microstructure.specimen import Circle, Piece, specimen_radius
 
 
 def size_formula(geometry) -> str:
     cx, cy = geometry.center
     a = geometry.inner_radius
-    big = geometry.outer_radius if geometry.shape == "ring" else min(geometry.size) / 2
+    big = specimen_radius(geometry.shape, geometry.outer_radius, geometry.size)
     r = f"sqrt((x-({cx!r}))^2+(y-({cy!r}))^2)"
     return f"{geometry.h_inner!r}+({geometry.h_outer - geometry.h_inner!r})*min(max(({r}-{a!r})/{big - a!r},0),1)"
 

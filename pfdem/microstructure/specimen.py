@@ -211,6 +211,12 @@ def circle_sides(geometry) -> list[bool]:
     return sides + ([True] if geometry.shape == "ring" else [])
 
 
+def specimen_radius(shape: str, outer_radius, size) -> float:
+    """How far the specimen reaches from its centre: the ring's outer radius, or half the
+    block's smaller side (the mesh size grading and the crack zones both run to it)."""
+    return float(outer_radius) if shape == "ring" else float(min(size)) / 2
+
+
 def boundary_circles(geometry) -> list[Circle]:
     circles = []
     if geometry.inner_radius > 0:

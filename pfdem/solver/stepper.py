@@ -42,6 +42,7 @@ from pfdem.errors import InstabilityError, PfdemError
 from pfdem.laws.elasticity import von_mises
 from pfdem.laws.loads import make_load
 from pfdem.mesh.topology import GRAIN_BOUNDARY, INTRAGRANULAR, point_in_triangles
+from pfdem.microstructure.specimen import specimen_radius
 from pfdem.output.fields import FieldWriter
 from pfdem.solver import kernels
 from pfdem.solver.active import ActiveSet
@@ -585,7 +586,7 @@ class Simulation:
             return fracture.no_zones()
         own = m.coh_owned
         c = np.asarray(g.center, float)
-        outer = fracture.outer_radius(g.shape, g.outer_radius, g.size)
+        outer = specimen_radius(g.shape, g.outer_radius, g.size)
         ends = np.stack([m.X[m.nodeA[own, 0]], m.X[m.nodeA[own, 1]]], axis=1)
         return fracture.zones(np.linalg.norm(m.coh_mid[own] - c, axis=1), m.edge_damage()[own] >= 1, ends,
                               m.coh_vertices[own], m.coh_length[own], c, g.inner_radius, outer, self.comm)
