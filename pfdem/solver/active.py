@@ -31,20 +31,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from pfdem.mesh.topology import dual_graph
 from pfdem.solver.kernels import FAST, select
-
-
-def csr(pairs: np.ndarray, n: int):
-    """Symmetric adjacency (row pointers, columns) of n items from an (m, 2) list of pairs."""
-    if len(pairs) == 0:
-        return np.zeros(n + 1, np.int64), np.zeros(0, np.int32)
-    a = np.concatenate([pairs[:, 0], pairs[:, 1]])
-    b = np.concatenate([pairs[:, 1], pairs[:, 0]])
-    order = np.lexsort((b, a))
-    a, b = a[order], b[order]
-    ptr = np.zeros(n + 1, np.int64)
-    np.cumsum(np.bincount(a, minlength=n), out=ptr[1:])
-    return ptr, b.astype(np.int32)
 
 
 @njit(**FAST)
@@ -120,14 +108,15 @@ class ActiveSet:
             return
         self.intrinsic = m.intrinsic
         if m.intrinsic:
-            pairs = m.coh_cells
             cells_edges = np.concatenate([m.coh_cells[:, 0], m.coh_cells[:, 1]])
             edge_ids = np.concatenate([np.arange(m.ncoh), np.arange(m.ncoh)])
             order = np.argsort(cells_edges, kind="stable")
             self.edge_ptr = np.zeros(ncell + 1, np.int64)
             np.cumsum(np.bincount(cells_edges, minlength=ncell), out=self.edge_ptr[1:])
             self.edge_of = edge_ids[order].astype(np.int32)
-            self.nbr_ptr, self.nbr = csr(np.asarray(pairs, np.int64), ncell)
+            # Cells across a cohesive edge: the dual graph of the local cells.
+            self.nbr_ptr, nbr = dual_graph(m.coh_cells, ncell)
+            self.nbr = nbr.astype(np.int32)
         else:
             # Cells sharing a vertex: the pattern of C C^T, C the cell-vertex incidence.
             from scipy.sparse import csr_matrix
