@@ -71,7 +71,7 @@ def strain_energy(u, cell_nodes, cells, grad, area, lam, mu, corotational):
     """U = sum over the listed cells of A s:e / 2, with the strain of :func:`biot_strain`."""
     total = 0.0
     for c in cells:
-        h00, h01, h10, h11 = _gradient(u, cell_nodes[c], grad[c])
+        h00, h01, h10, h11 = _gradient(u, cell_nodes[c, 0], cell_nodes[c, 1], cell_nodes[c, 2], grad[c])
         _, _, exx, eyy, gxy = biot_strain(h00, h01, h10, h11, corotational)
         sxx, syy, sxy = hooke(exx, eyy, gxy, lam[c], mu[c])
         total += 0.5 * area[c] * (sxx * exx + syy * eyy + sxy * gxy)
@@ -79,16 +79,21 @@ def strain_energy(u, cell_nodes, cells, grad, area, lam, mu, corotational):
 
 
 @njit(inline="always", **FAST)
-def _gradient(u, nodes, g):
-    """H = sum_i u_i (x) grad N_i of one cell (nodes: its three node ids, g: its (3, 2) gradients)."""
+def _gradient(u, n0, n1, n2, g):
+    """H = sum_i u_i (x) grad N_i of one cell with nodes n0, n1, n2 and (3, 2) gradients g."""
     h00 = h01 = h10 = h11 = 0.0
-    for i in range(3):
-        n = nodes[i]
+    for i, n in enumerate((n0, n1, n2)):
         h00 += u[n, 0] * g[i, 0]
         h01 += u[n, 0] * g[i, 1]
         h10 += u[n, 1] * g[i, 0]
         h11 += u[n, 1] * g[i, 1]
     return h00, h01, h10, h11
+
+
+@njit(inline="always", **FAST)
+def _resisting(a, p00, p01, p10, p11, g, i):
+    """A P grad N_i: the force a cell of area a and first Piola stress P exerts against node i."""
+    return a * (p00 * g[i, 0] + p01 * g[i, 1]), a * (p10 * g[i, 0] + p11 * g[i, 1])
 
 
 @njit(**FAST)
@@ -97,13 +102,13 @@ def bulk_forces(u, cell_nodes, cells, grad, area, lam, mu, corotational, f):
     scattered into f: the kernel of a mesh whose cells share nodes (``interfaces.model = "none"``)
     and of the damping forces K v (``corotational`` False)."""
     for c in cells:
-        h00, h01, h10, h11 = _gradient(u, cell_nodes[c], grad[c])
+        h00, h01, h10, h11 = _gradient(u, cell_nodes[c, 0], cell_nodes[c, 1], cell_nodes[c, 2], grad[c])
         p00, p01, p10, p11 = first_piola(h00, h01, h10, h11, lam[c], mu[c], corotational)
-        a = area[c]
         for i in range(3):
             n = cell_nodes[c, i]
-            f[n, 0] -= a * (p00 * grad[c, i, 0] + p01 * grad[c, i, 1])
-            f[n, 1] -= a * (p10 * grad[c, i, 0] + p11 * grad[c, i, 1])
+            rx, ry = _resisting(area[c], p00, p01, p10, p11, grad[c], i)
+            f[n, 0] -= rx
+            f[n, 1] -= ry
 
 
 @njit(inline="always", **FAST)
@@ -128,20 +133,14 @@ def cell_forces(u, cells, grad, area, lam, mu, corotational, slot, side, point_f
     belongs to one cell, so f is assigned, not accumulated: no zeroing, no scatter."""
     for c in cells:
         base = 3 * c
-        h00 = h01 = h10 = h11 = 0.0
-        for i in range(3):
-            n = base + i
-            h00 += u[n, 0] * grad[c, i, 0]
-            h01 += u[n, 0] * grad[c, i, 1]
-            h10 += u[n, 1] * grad[c, i, 0]
-            h11 += u[n, 1] * grad[c, i, 1]
+        h00, h01, h10, h11 = _gradient(u, base, base + 1, base + 2, grad[c])
         p00, p01, p10, p11 = first_piola(h00, h01, h10, h11, lam[c], mu[c], corotational)
-        a = area[c]
         for i in range(3):
             n = base + i
             cx, cy = _edge_share(n, slot, side, point_force, couple)
-            f[n, 0] = cx - a * (p00 * grad[c, i, 0] + p01 * grad[c, i, 1])
-            f[n, 1] = cy - a * (p10 * grad[c, i, 0] + p11 * grad[c, i, 1])
+            rx, ry = _resisting(area[c], p00, p01, p10, p11, grad[c], i)
+            f[n, 0] = cx - rx
+            f[n, 1] = cy - ry
 
 
 @njit(**FAST)
