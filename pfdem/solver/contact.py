@@ -126,8 +126,6 @@ class Contact:
         self.bond_active = np.ones(m.ncoh, bool)
         self.cell_E = m.E.copy()
         self.mass = np.repeat(m.rho * m.area / 3, 3)  # every local node, ghosts included
-        self.advanced = np.zeros(m.nnodes, bool)
-        self.advanced[m.advanced] = True
         lengths = np.linalg.norm(np.diff(part.cell_xy[:, [0, 1, 2, 0]], axis=1), axis=2)
         self.margin = c.search_margin * float(lengths.min()) if ncell else 0.0
         self._setup_parallel(part, comm)
@@ -240,6 +238,12 @@ class Contact:
         lo, hi = np.searchsorted(self.star_vertex, verts), np.searchsorted(self.star_vertex, verts, side="right")
         return np.unique(self.star_cell[ranges(lo, hi)])
 
+    def _layer_positions(self, layer: np.ndarray, u):
+        """The layer's nodes, their current positions only, and their numbers 0.. in the
+        layer's order as a (cells, 3) table: the search works on these compact arrays."""
+        nodes = self.model.cell_nodes[layer].ravel()
+        return nodes, self.model.X[nodes] + u[nodes], np.arange(len(nodes)).reshape(-1, 3)
+
     def _canonical_pairs(self, a, b):
         """Unordered pairs of local cells with an owned one, each once, the lower serial id first,
         sorted by their serial ids; and those sort keys."""
@@ -267,14 +271,10 @@ class Contact:
 
     def _rebuild(self, u) -> None:
         start = time.perf_counter()
-        m = self.model
         # The surface layer: cells with a contact face and every cell sharing a vertex with one.
         layer = self._surface_layer(np.flatnonzero(self.mask))
-        nodes = m.cell_nodes[layer].ravel()
-        # Positions of the layer's nodes only, numbered 0.. in the layer's order (3 per cell).
-        x = m.X[nodes] + u[nodes]
-        local = np.arange(len(nodes))
-        i, j = search.candidate_pairs(x, local, local // 3, np.arange(len(layer)), local.reshape(-1, 3), self.margin)
+        nodes, x, local = self._layer_positions(layer, u)
+        i, j = search.candidate_pairs(x, local.ravel(), local.ravel() // 3, np.arange(len(layer)), local, self.margin)
         a, b, self.pair_key = self._canonical_pairs(layer[i // 3], layer[j])
         for name, value in self._pair_data(a, b).items():
             setattr(self, name, value)
@@ -296,9 +296,7 @@ class Contact:
         added = np.setdiff1d(grown, self.layer, assume_unique=True)
         if len(added):
             layer = np.union1d(self.layer, added)
-            nodes = m.cell_nodes[layer].ravel()
-            x = m.X[nodes] + u[nodes]
-            local = np.arange(len(nodes)).reshape(-1, 3)
+            _, x, local = self._layer_positions(layer, u)
             new = np.searchsorted(layer, added)  # positions of the added cells in the layer
             new_nodes = local[new].ravel()
             margin = self.margin + 2.0 * move
@@ -336,7 +334,7 @@ class Contact:
         m = self.model
         potential, dissipated, unmirrored = kernels.contact_forces(
             u, m.X, du, self.pair_a, self.pair_b, self.pair_bond, self.bond_active, self.pair_kappa, m.cell_nodes,
-            self.advanced, self.counted, self.trusted, self.mass, self.friction, dt, f)
+            m.is_advanced, self.counted, self.trusted, self.mass, self.friction, dt, f)
         self.unmirrored += unmirrored  # checked collectively by the stepper
         self.potential = potential
         return dissipated

@@ -102,6 +102,9 @@ class Model:
             self.X = part.vertex_xy.copy()
             self.bulk_cells = np.argsort(part.cell_id, kind="stable")  # serial order: rank-independent sums
             self.advanced = np.flatnonzero(part.vertex_owned)
+        #: The same as a mask over the local nodes.
+        self.is_advanced = np.zeros(len(self.X), bool)
+        self.is_advanced[self.advanced] = True
         self.nnodes = len(self.X)
         self.mass = np.bincount(self.cell_nodes[self.bulk_cells].ravel(),
                                 np.repeat(self.rho[self.bulk_cells] * self.area[self.bulk_cells] / 3, 3), minlength=self.nnodes)
@@ -182,7 +185,6 @@ class Model:
         #: Edges still in the cohesive kernel; released edges (see release_edges) leave it. Kept in
         #: the order of their first cell, so that the edge pass walks the nodes nearly in memory order.
         self.coh_active = np.argsort(self.coh_cells.min(1), kind="stable").astype(np.int64)
-        self.coh_full = np.zeros(self.ncoh, bool)  # fully damaged (D = 1 at both points)
         self.failure_time = np.full(self.ncoh, np.nan)  # s, when the edge became fully damaged
 
     # Per-point views of the per-edge parameters (2 points per edge), for the numpy energies.
@@ -261,7 +263,6 @@ class Model:
     def newly_full_edges(self, t: float) -> np.ndarray:
         """The edges that became fully damaged in the last force evaluation; their failure time is t."""
         new = self.events[0, :self.n_full].copy()
-        self.coh_full[new] = True
         self.failure_time[new] = t
         return new
 
@@ -328,9 +329,7 @@ class Model:
         # Intrinsic: only owned cells' nodes advance here. None: every local edge may load an owned vertex.
         loads = counted if self.intrinsic else np.ones(len(cells), bool)
         self.hole_nodes = wall[loads]
-        advanced = np.zeros(self.nnodes, bool)
-        advanced[self.advanced] = True
-        self.hole_counted = advanced[self.hole_nodes]  # whose work this rank counts
+        self.hole_counted = self.is_advanced[self.hole_nodes]  # whose work this rank counts
         # The gas volume is the polygon through the wall nodes: the wall edges a->b and, once the
         # wall has cracked, the gaps from each edge's b to the next edge's a (of zero length while
         # the wall is intact). The next edge is the one whose a sits at b's vertex; its cell shares
