@@ -186,9 +186,9 @@ class Simulation:
         dissipated, became_full, released = m.internal_forces(u, f_int)
         if contact.on:
             t0 = time.perf_counter()
-            if contact.friction > 0:  # the last step's displacement of every local node (ghosts too)
-                np.subtract(u, self.u_prev, out=self.slip)
-            slip = self.slip if self.slip is not None else u  # read only with friction
+            slip = u  # read only with friction
+            if self.slip is not None:  # friction: the last step's displacement of every local node (ghosts too)
+                slip = np.subtract(u, self.u_prev, out=self.slip)
             self.w_friction += contact.forces(u, slip, self.dt, f_int)
             clock["contact"] += time.perf_counter() - t0
         full = m.newly_full_edges(t) if became_full else ()
