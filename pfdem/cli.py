@@ -58,26 +58,28 @@ def parser() -> argparse.ArgumentParser:
     plot.add_argument("-q", "--quiet", action="store_true", help="print only errors")
     bench = sub.add_parser("bench", help="benchmarks (measurements, not tests): accuracy, stability, speed")
     bench_sub = bench.add_subparsers(dest="benchmark", metavar="BENCHMARK", parser_class=Parser, required=True)
-    acc = bench_sub.add_parser("accuracy", help="run time against error: the elastic ring, the penalty, fracture observables")
-    acc.add_argument("-o", "--output", required=True, metavar="OUT", help="output folder")
-    acc.add_argument("--families", default="ring,penalty,fracture", help="comma-separated: ring, penalty, fracture")
-    acc.add_argument("--sizes", default="1e-3,0.5e-3,0.25e-3,0.125e-3", help="m, the ring's mesh sizes")
-    acc.add_argument("--factors", default="1,3,10,20,30,100,300,1000", help="the penalty family's stiffness factors")
-    acc.add_argument("--seeds", default="1,2,3,4,5", help="the fracture family's microstructure seeds")
-    acc.add_argument("-q", "--quiet", action="store_true", help="print only errors")
-    stab = bench_sub.add_parser("stability", help="stress test: cfl, penalty stiffness, pressure, bad triangles, long runs")
-    stab.add_argument("-o", "--output", required=True, metavar="OUT", help="output folder")
-    stab.add_argument("--families", default="cfl,stiffness,pressure,mesh,long",
-                      help="comma-separated: cfl, stiffness, pressure, mesh, long")
-    stab.add_argument("--long-end", default="1e-3", help="s, the length of the long run")
-    stab.add_argument("-q", "--quiet", action="store_true", help="print only errors")
-    speed = bench_sub.add_parser("speed", help="time-loop throughput by phase, memory, the roofline (medians)")
-    speed.add_argument("-o", "--output", required=True, metavar="OUT", help="output folder")
-    speed.add_argument("--cases", default="paper,200k",
-                       help="comma-separated: paper, paper-adaptive, paper-nocontact, paper-full, paper-1us, 200k, 200k-full")
-    speed.add_argument("--ranks", default="1,2", help="comma-separated rank counts")
-    speed.add_argument("--repeat", default="3", help="runs per case and rank count (the median is reported)")
-    speed.add_argument("-q", "--quiet", action="store_true", help="print only errors")
+
+    def bench_command(name: str, help_text: str, options: dict):
+        """A benchmark: ``-o OUT``, its comma-separated options (name -> (default, help)), ``-q``."""
+        c = bench_sub.add_parser(name, help=help_text)
+        c.add_argument("-o", "--output", required=True, metavar="OUT", help="output folder")
+        for option, (default, help_option) in options.items():
+            c.add_argument(option, default=default, help=help_option)
+        c.add_argument("-q", "--quiet", action="store_true", help="print only errors")
+
+    bench_command("accuracy", "run time against error: the elastic ring, the penalty, fracture observables", {
+        "--families": ("ring,penalty,fracture", "comma-separated: ring, penalty, fracture"),
+        "--sizes": ("1e-3,0.5e-3,0.25e-3,0.125e-3", "m, the ring's mesh sizes"),
+        "--factors": ("1,3,10,20,30,100,300,1000", "the penalty family's stiffness factors"),
+        "--seeds": ("1,2,3,4,5", "the fracture family's microstructure seeds")})
+    bench_command("stability", "stress test: cfl, penalty stiffness, pressure, bad triangles, long runs", {
+        "--families": ("cfl,stiffness,pressure,mesh,long", "comma-separated: cfl, stiffness, pressure, mesh, long"),
+        "--long-end": ("1e-3", "s, the length of the long run")})
+    bench_command("speed", "time-loop throughput by phase, memory, the roofline (medians)", {
+        "--cases": ("paper,200k",
+                    "comma-separated: paper, paper-adaptive, paper-nocontact, paper-full, paper-1us, 200k, 200k-full"),
+        "--ranks": ("1,2", "comma-separated rank counts"),
+        "--repeat": ("3", "runs per case and rank count (the median is reported)")})
     return p
 
 
