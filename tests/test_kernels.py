@@ -102,23 +102,40 @@ def test_spinning_triangle_keeps_zero_stress_energy_and_angular_momentum():
     assert abs(l - l0) < 1e-9 * abs(l0)
 
 
-def edge_forces(u, node_a, node_b, n, t, length, current_frame, kn, ks, tn0, ts0, g, damage, dn, ds, mode,
-                owned=None):
+def edge_pass(u, node_a, node_b, n, t, length, current_frame, kn, ks, tn0, ts0, g, damage, dn, ds, mode):
     """Run the cohesive edge pass over edges with one law (t_n0, t_s0, G_I = G_II = g) and per-edge
-    penalties, then gather the point forces onto the nodes through the slot table, as the cell
-    pass does. Returns (nodal forces, the kernel's return values)."""
+    penalties. Returns (point forces, couples, the kernel's return values)."""
     ne = len(node_a)
     stiffness = np.column_stack([np.broadcast_to(kn, ne), np.broadcast_to(ks, ne)]).astype(float)
     table = np.array([[tn0, ts0, g, g]])
     point_force, couple = np.zeros((2 * ne, 2)), np.zeros((ne, 2))
-    owned = np.ones(ne, bool) if owned is None else owned
     out = kernels.cohesive_forces(u, np.arange(ne), node_a, node_b, n, t, np.broadcast_to(length, ne).astype(float),
-                                  current_frame, stiffness, np.zeros(ne, np.int8), table, damage, dn, ds, owned, mode,
-                                  point_force, couple, np.zeros((2, ne), np.int64))
-    slot, side = cohesive_slots(node_a, node_b, np.arange(ne), len(u))
+                                  current_frame, stiffness, np.zeros(ne, np.int8), table, damage, dn, ds,
+                                  np.ones(ne, bool), mode, point_force, couple, np.zeros((2, ne), np.int64))
+    return point_force, couple, out
+
+
+def edge_forces(u, node_a, node_b, *law_and_state):
+    """The edge pass (:func:`edge_pass`), then its point forces gathered onto the nodes through the
+    slot table, as the cell pass does. Returns (nodal forces, the kernel's return values)."""
+    point_force, couple, out = edge_pass(u, node_a, node_b, *law_and_state)
+    slot, side = cohesive_slots(node_a, node_b, np.arange(len(node_a)), len(u))
     f = np.zeros_like(u)
     kernels.gather_edge_forces(np.arange(len(u)), slot, side, point_force, couple, f)
     return f, out
+
+
+def paired_cells(seed):
+    """40 random triangles and 20 cohesive edges, edge e tying side 0-1 of cell 2e to side 0-1 of
+    cell 2e + 1 (one point per node), in random directions: (xy, rng, area, grad, node ids,
+    node_a, node_b, normals, tangents)."""
+    xy, rng = random_triangles(40, seed)
+    area, grad = cst_gradients(xy)
+    node_a = np.stack([6 * np.arange(20), 6 * np.arange(20) + 1], axis=1)
+    angle = rng.random(20) * 2 * np.pi
+    t = np.column_stack([np.cos(angle), np.sin(angle)])
+    n = np.column_stack([t[:, 1], -t[:, 0]])
+    return xy, rng, area, grad, np.arange(120).reshape(40, 3), node_a, node_a + 3, n, t
 
 
 def test_cohesive_kernel_equals_the_law_and_counts_dissipation():
@@ -249,29 +266,16 @@ def test_a_cell_and_an_edge_at_rest_feel_no_force_to_the_last_bit():
 def test_the_cell_pass_is_the_bulk_plus_the_gathered_edge_forces():
     """cell_forces assigns each node its cell's bulk force plus its cohesive points' forces: the
     same as scattering the bulk and gathering the edge pass's point forces separately."""
-    xy, rng = random_triangles(40, 12)
-    area, grad = cst_gradients(xy)
+    _, rng, area, grad, nodes, node_a, node_b, n, t = paired_cells(12)
     lam, mu = lame(np.full(40, 60e9), np.full(40, 0.25))
-    nodes = np.arange(120).reshape(40, 3)
-    # Edge e ties side 0-1 of cell 2e to side 0-1 of cell 2e + 1 (one point per node).
-    node_a = np.stack([6 * np.arange(20), 6 * np.arange(20) + 1], axis=1)
-    node_b = node_a + 3
-    angle = rng.random(20) * 2 * np.pi
-    t = np.column_stack([np.cos(angle), np.sin(angle)])
-    n = np.column_stack([t[:, 1], -t[:, 0]])
     u = rng.normal(size=(120, 2)) * 1e-8
     damage = rng.random(40) * 0.5
-    f_edges, _ = edge_forces(u, node_a, node_b, n, t, 5e-4, True, 2e15, 1e15, 1e9, 1e9, 50.0, damage.copy(),
-                             np.zeros(40), np.zeros(40), np.full(40, -1, np.int8))
-    f_bulk = np.zeros((120, 2))
-    kernels.bulk_forces(u, nodes, np.arange(40), grad, area, lam, mu, True, f_bulk)
-    stiffness = np.tile([2e15, 1e15], (20, 1))
-    point_force, couple = np.zeros((40, 2)), np.zeros((20, 2))
-    kernels.cohesive_forces(u, np.arange(20), node_a, node_b, n, t, np.full(20, 5e-4), True, stiffness,
-                            np.zeros(20, np.int8), np.array([[1e9, 1e9, 50.0, 50.0]]), damage.copy(), np.zeros(40),
-                            np.zeros(40), np.ones(20, bool), np.full(40, -1, np.int8), point_force, couple,
-                            np.zeros((2, 20), np.int64))
+    point_force, couple, _ = edge_pass(u, node_a, node_b, n, t, 5e-4, True, 2e15, 1e15, 1e9, 1e9, 50.0, damage,
+                                       np.zeros(40), np.zeros(40), np.full(40, -1, np.int8))
     slot, side = cohesive_slots(node_a, node_b, np.arange(20), 120)
+    f_edges, f_bulk = np.zeros((120, 2)), np.zeros((120, 2))
+    kernels.gather_edge_forces(np.arange(120), slot, side, point_force, couple, f_edges)
+    kernels.bulk_forces(u, nodes, np.arange(40), grad, area, lam, mu, True, f_bulk)
     f = np.full((120, 2), np.nan)  # every node is assigned
     kernels.cell_forces(u, np.arange(40), grad, area, lam, mu, True, slot, side, point_force, couple, f)
     assert np.allclose(f, f_bulk + f_edges, rtol=1e-12, atol=1e-12 * np.abs(f_bulk).max())
@@ -283,15 +287,8 @@ def test_the_stable_step_rows_are_the_numpy_element_stiffness_row_sums():
     sums of |A B^T D B| assembled in numpy, and adds 2 |w (K_n n n^T + K_s t t^T)| per point."""
     from pfdem.laws.elasticity import cst_stiffness_row_sums
 
-    xy, rng = random_triangles(40, 13)
-    area, grad = cst_gradients(xy)
+    _, rng, area, grad, nodes, node_a, node_b, n, t = paired_cells(13)
     lam, mu = lame(rng.uniform(20e9, 90e9, 40), rng.uniform(0.1, 0.35, 40))
-    nodes = np.arange(120).reshape(40, 3)
-    node_a = np.stack([6 * np.arange(20), 6 * np.arange(20) + 1], axis=1)
-    node_b = node_a + 3
-    angle = rng.random(20) * 2 * np.pi
-    t = np.column_stack([np.cos(angle), np.sin(angle)])
-    n = np.column_stack([t[:, 1], -t[:, 0]])
     stiffness = rng.uniform(1e14, 1e16, (20, 2))
     length = rng.uniform(1e-4, 1e-3, 20)
     rows, springs = np.zeros((120, 2)), np.zeros((120, 2))
