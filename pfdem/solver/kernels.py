@@ -144,6 +144,44 @@ def cell_forces(u, cells, grad, area, lam, mu, corotational, slot, side, point_f
 
 
 @njit(**FAST)
+def cell_step(u, v_half, v_now, inv_mass, cells, grad, area, lam, mu, corotational, slot, side, point_force,
+              couple, has_extra, extra, dt, write_v, drift):
+    """:func:`cell_forces` fused with the kick and the drift of each cell's own nodes (a node per
+    cell corner): f = -A P grad N_i + the cohesive point forces (+ ``extra[n]``, the contact and
+    wall forces, on the cells flagged in ``has_extra``, which this pass reads and zeroes), then
+
+        a = f / m,  v_{n+1} = v_{n+1/2} + dt/2 a  (only if ``write_v``),  v_{n+3/2} = v_{n+1/2} + dt a,
+        u_{n+2} = u_{n+1} + dt v_{n+3/2}  (only if ``drift``).
+
+    The same operations as cell_forces, then :func:`kick` and :func:`drift`, in one read of each
+    cell: f is never stored. A cell reads only its own nodes' u, after the edge pass has read
+    them, so updating them in place is safe."""
+    for c in cells:
+        base = 3 * c
+        h00, h01, h10, h11 = _gradient(u, base, base + 1, base + 2, grad[c])
+        p00, p01, p10, p11 = first_piola(h00, h01, h10, h11, lam[c], mu[c], corotational)
+        flagged = has_extra[c]
+        for i in range(3):
+            n = base + i
+            cx, cy = _edge_share(n, slot, side, point_force, couple)
+            rx, ry = _resisting(area[c], p00, p01, p10, p11, grad[c], i)
+            fx, fy = cx - rx, cy - ry
+            if flagged:
+                fx += extra[n, 0]
+                fy += extra[n, 1]
+                extra[n, 0] = extra[n, 1] = 0.0
+            ax, ay = fx * inv_mass[n], fy * inv_mass[n]
+            if write_v:
+                v_now[n, 0] = v_half[n, 0] + 0.5 * dt * ax
+                v_now[n, 1] = v_half[n, 1] + 0.5 * dt * ay
+            v_half[n, 0] += dt * ax
+            v_half[n, 1] += dt * ay
+            if drift:
+                u[n, 0] += dt * v_half[n, 0]
+                u[n, 1] += dt * v_half[n, 1]
+
+
+@njit(**FAST)
 def gather_edge_forces(nodes, slot, side, point_force, couple, f):
     """f_n += the cohesive force on each listed node (:func:`_edge_share`)."""
     for n in nodes:

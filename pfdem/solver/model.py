@@ -228,17 +228,34 @@ class Model:
                                 self.corotational, f)
             self.clock["bulk"] += time.perf_counter() - t0
             return 0.0, 0, 0
+        out = self.edge_pass(u)
+        t1 = time.perf_counter()
+        kernels.cell_forces(u, self.cells_now, self.grad, self.area, self.lam, self.mu, self.corotational,
+                            self.slot, self.side, self.point_force, self.couple, f)
+        self.clock["bulk"] += time.perf_counter() - t1
+        return out
+
+    def edge_pass(self, u):
+        """The cohesive edge pass alone (intrinsic mesh): damage and per-point forces at u; returns
+        what :meth:`internal_forces` returns."""
+        t0 = time.perf_counter()
         out = kernels.cohesive_forces(u, self.edges_now, self.nodeA, self.nodeB, self.coh_n, self.coh_t,
                                       self.coh_length, self.corotational, self.coh_stiffness, self.coh_law,
                                       self.law_table, self.damage, self.dn, self.ds, self.coh_owned, self.init_mode,
                                       self.point_force, self.couple, self.events)
         self.n_full, self.n_open = out[1], out[2]
-        t1 = time.perf_counter()
-        kernels.cell_forces(u, self.cells_now, self.grad, self.area, self.lam, self.mu, self.corotational,
-                            self.slot, self.side, self.point_force, self.couple, f)
-        self.clock["cohesive"] += t1 - t0
-        self.clock["bulk"] += time.perf_counter() - t1
+        self.clock["cohesive"] += time.perf_counter() - t0
         return out
+
+    def step_cells(self, u, v_half, v_now, inv_mass, has_extra, extra, dt: float, write_v: bool, drift: bool):
+        """After :meth:`edge_pass`: the cell pass fused with the kick and (if ``drift``) the next
+        drift of the computed cells' nodes (:func:`kernels.cell_step`); ``extra`` holds the contact
+        and wall forces of the cells flagged in ``has_extra`` and is zeroed there."""
+        t0 = time.perf_counter()
+        kernels.cell_step(u, v_half, v_now, inv_mass, self.cells_now, self.grad, self.area, self.lam, self.mu,
+                          self.corotational, self.slot, self.side, self.point_force, self.couple, has_extra, extra,
+                          dt, write_v, drift)
+        self.clock["bulk"] += time.perf_counter() - t0
 
     def compute_only(self, cells, edges) -> None:
         """Restrict the force passes to these cells (of bulk_cells, in its order), these edges

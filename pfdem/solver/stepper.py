@@ -88,6 +88,10 @@ class Simulation:
     called at every history row; after ``run`` the final state is in ``u`` and ``v``.
     """
 
+    #: Run the cell pass fused with the kick and the drift where it applies (intrinsic mesh, no
+    #: damping, no body force); False keeps the separate passes (the tests compare the two).
+    fuse_cell_pass = True
+
     def __init__(self, scene, part, comm, say=lambda *a: None, initial_velocity=None, body_acceleration=None,
                  monitor=None):
         self.scene, self.part, self.comm, self.say = scene, part, comm, say
@@ -98,6 +102,7 @@ class Simulation:
         self.clock.update({k: 0.0 for k in ("drift", "exchange", "active", "search", "contact", "load", "kick", "output")})
         self.contact = Contact(scene, self.model, part, comm)
         self.f_int = np.zeros((self.model.nnodes, 2))
+        self.f_extra = np.zeros((self.model.nnodes, 2))  # contact and wall forces (Simulation.forces)
         # A body force moves every node at once: no cell is at rest to skip.
         self.active = ActiveSet(self.model, part, scene.solver.active_set and body_acceleration is None)
         self.active.sources(self.model.loaded_cells())
@@ -176,20 +181,32 @@ class Simulation:
         return sorted((r for part in rows for r in part), key=lambda r: order[r[0]])
 
     # ---------------------------------------------------------------- forces
-    def forces(self, u, t, volume_ratio):
+    def forces(self, u, t, volume_ratio, fused=False):
         """Internal (bulk + cohesive + contact) and external (borehole pressure, body force)
         nodal forces at time t, the pressure, and the energy dissipated by the damage growth
-        and the friction they caused. Releases the edges that broke open to contact."""
+        and the friction they caused. Releases the edges that broke open to contact.
+
+        ``fused``: the bulk is left to the cell pass fused with the kick (Model.step_cells), which
+        adds ``self.f_extra`` on the flagged cells and zeroes it there; f is not formed (None).
+
+        The contact and wall forces are summed in ``self.f_extra`` (from zero), then added to the
+        bulk and cohesive force, f = f_cells + f_extra, in both ways: the fused pass is the same
+        to the last bit as this one followed by :func:`kernels.kick` and :func:`kernels.drift`."""
         m, contact, clock = self.model, self.contact, self.clock
-        f_int = self.f_int  # set anew on every node the model computes; rows at rest stay zero
+        extra = self.f_extra
         self.active.count_skipped()
-        dissipated, became_full, released = m.internal_forces(u, f_int)
+        if fused:
+            f_int = None
+            dissipated, became_full, released = m.edge_pass(u)
+        else:
+            f_int = self.f_int  # set anew on every node the model computes; rows at rest stay zero
+            dissipated, became_full, released = m.internal_forces(u, f_int)
         if contact.on:
             t0 = time.perf_counter()
             slip = u  # read only with friction
             if self.slip is not None:  # friction: the last step's displacement of every local node (ghosts too)
                 slip = np.subtract(u, self.u_prev, out=self.slip)
-            self.w_friction += contact.forces(u, slip, self.dt, f_int)
+            self.w_friction += contact.forces(u, slip, self.dt, extra)
             clock["contact"] += time.perf_counter() - t0
         full = m.newly_full_edges(t) if became_full else ()
         if contact.enabled:
@@ -201,9 +218,12 @@ class Simulation:
                 contact.switch_on(len(full))
         t0 = time.perf_counter()
         p = self.load(t, volume_ratio)
-        wall = m.pressure_forces(u, p, f_int)
-        if self.body_force is not None:
-            f_int += self.body_force
+        wall = m.pressure_forces(u, p, extra)
+        if not fused:
+            f_int += extra
+            extra.fill(0.0)
+            if self.body_force is not None:
+                f_int += self.body_force
         clock["load"] += time.perf_counter() - t0
         return f_int, wall, p, dissipated
 
@@ -285,6 +305,16 @@ class Simulation:
         acc = f * inv_mass[:, None]
         v_half = v0 + 0.5 * dt * acc
         del acc
+        # The fused cell pass (intrinsic mesh, no damping, no body force): bulk, kick and the next
+        # drift in one pass over the cells; the contact and wall forces reach it through f_extra.
+        fused = self.fuse_cell_pass and m.intrinsic and self.beta == 0 and self.body_force is None
+        if fused:
+            self.f_int = f = None  # not formed (memory)
+            has_extra = np.zeros(len(m.cell_nodes), bool)
+            has_extra[m.loaded_cells()] = True
+            extra_version = 0  # no candidate list yet
+            hole = np.unique(m.hole_nodes)
+        drifted = False  # u already advanced to this step by the last fused pass
         w_ext = 0.0
         w_coh = 0.0  # energy dissipated by damage growth on owned edges
         w_visc = 0.0  # energy dissipated by viscous damping
@@ -310,9 +340,12 @@ class Simulation:
                 t = t_seg + (n - n_seg + 1) * dt
                 was_on = contact.on
                 t0 = time.perf_counter()
-                if friction:
-                    self.u_prev[:] = u
-                kernels.drift(m.moving, u, v_half, du, dt)
+                if drifted:  # the wall work's du of the drift the last fused pass made, as drift makes it
+                    du[hole] = dt * v_half[hole]
+                else:
+                    if friction:
+                        self.u_prev[:] = u
+                    kernels.drift(m.moving, u, v_half, du, dt)
                 t1 = time.perf_counter()
                 self.exchange.refresh(u)
                 t_x = time.perf_counter()
@@ -329,7 +362,7 @@ class Simulation:
                 clock["search"] += t3 - t2
                 clock["load"] += t4 - t3
                 wall_old = wall
-                f, wall, p, dissipated = self.forces(u, t, ratio)
+                f, wall, p, dissipated = self.forces(u, t, ratio, fused)
                 t0 = time.perf_counter()
                 w_coh += dissipated
                 if self.beta > 0:
@@ -341,19 +374,38 @@ class Simulation:
                 w_ext += m.wall_work(wall_old, wall, du)
                 if self.body_force is not None:
                     w_ext += float(np.sum(self.body_force[adv] * du[adv]))
-                kernels.kick(m.moving, f, inv_mass, v_half, v_now, dt)
-                t1 = time.perf_counter()
                 last = n - n_seg == seg_steps - 1
-                if t >= next_hist - 1e-12 * dt or hevery == 0 or last:
+                write_hist = t >= next_hist - 1e-12 * dt or hevery == 0 or last
+                check = not write_hist and (n + 1) % CHECK_EVERY == 0
+                write_frame = t >= next_frame - 1e-12 * dt or last
+                restep = self.adaptive and not last and (contact.on != was_on or (n + 1) % RESTEP_EVERY == 0)
+                if fused:
+                    # v_{n+1} is formed only where it is read; then u stays at t for the outputs
+                    # (and for a new step size) and the next iteration drifts.
+                    need_v = write_hist or check or write_frame or restep
+                    drifted = not need_v
+                    if drifted and friction:
+                        self.u_prev[:] = u
+                    if contact.version != extra_version:  # a new candidate list: its cells may carry contact forces
+                        extra_version = contact.version
+                        has_extra[contact.pair_a] = True
+                        has_extra[contact.pair_b] = True
+                    clock["kick"] += time.perf_counter() - t0
+                    m.step_cells(u, v_half, v_now, inv_mass, has_extra, self.f_extra, dt, need_v, drifted)
+                    t1 = time.perf_counter()
+                else:
+                    kernels.kick(m.moving, f, inv_mass, v_half, v_now, dt)
+                    t1 = time.perf_counter()
+                    clock["kick"] += t1 - t0
+                if write_hist:
                     next_hist = next_time(t, hevery, dt)
                     self._history(hist, t, n + 1, u, v_now, w_ext, w_coh + w_visc, ratio, p)
-                elif (n + 1) % CHECK_EVERY == 0:
+                elif check:
                     self._check(t, n + 1, u, v_now, w_ext, w_coh + w_visc)
-                if t >= next_frame - 1e-12 * dt or last:
+                if write_frame:
                     next_frame = next_time(t, every, dt)
                     self._frame(writer, t, u, v_now)
                 now = time.perf_counter()
-                clock["kick"] += t1 - t0
                 clock["output"] += now - t1
                 if now - last_report > 2.0:
                     rate = (n + 1) / (now - t_start)
@@ -364,7 +416,7 @@ class Simulation:
                 n += 1
                 if last:
                     break
-                if self.adaptive and (contact.on != was_on or n % RESTEP_EVERY == 0):
+                if restep:
                     changed = self._restep(t, adv, v_half, v_now)
                     if changed is not None:
                         dt, seg_steps = changed

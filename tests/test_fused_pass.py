@@ -1,0 +1,52 @@
+"""The cell pass fused with the kick and the drift is the leapfrog step, to the last bit.
+
+Model.step_cells computes each cell's bulk force, adds its cohesive point forces and the
+contact and wall forces, kicks its nodes and drifts them to the next step, in one read of the
+cell. Run with the separate passes instead (cell forces, then kernels.kick, then, at the next
+step, kernels.drift), every history row, frame and damage value must come out the same.
+"""
+
+import h5py
+import numpy as np
+import pytest
+from mpi4py import MPI
+
+from pfdem.mesh import build_mesh
+from pfdem.partition import distribute
+from pfdem.scene import load_scene
+from pfdem.solver.stepper import Simulation
+
+COARSE = ["t_end=2e-6", "geometry.h_outer=1.2e-3", "output.every=0.5e-6"]
+
+
+@pytest.mark.parametrize("extra", [[], ["solver.time_step=adaptive", "contact.friction=0.5"]],
+                         ids=["fixed-step", "adaptive-step-with-friction"])
+def test_the_fused_cell_pass_changes_no_bit_of_a_fracturing_run(tmp_path, monkeypatch, extra):
+    """Paper baseline to 2 us: damage, fragments, contact and the JWL wall load all act; with a
+    new step size every 100 steps and friction, whose slip needs the last step's u."""
+    scene = load_scene("paper-baseline", COARSE + extra)
+    mesh = build_mesh(scene)
+    runs = {}
+    for fused in (True, False):
+        monkeypatch.setattr(Simulation, "fuse_cell_pass", fused)
+        out = tmp_path / str(fused)
+        out.mkdir()
+        sim = Simulation(scene, distribute(mesh, MPI.COMM_WORLD, overlap=scene.contact.ghost_layers), MPI.COMM_WORLD)
+        sim.run(out)
+        runs[fused] = (out, sim)
+    (a, fused), (b, separate) = runs[True], runs[False]
+    assert fused.f_int is None and separate.f_int is not None  # the two ways did run
+    assert fused.contact.on and fused.contact.rebuilds > 0 and fused.model.n_full >= 0
+    assert (fused.model.damage >= 1).sum() > 50  # edges broke
+    if extra:
+        assert fused.step_changes > 0 and fused.w_friction > 0
+    for name in ("energy.csv", "gauges.csv", "load.csv"):
+        assert (a / name).read_bytes() == (b / name).read_bytes(), name
+    assert np.array_equal(fused.model.damage, separate.model.damage)
+    assert np.array_equal(fused.u, separate.u) and np.array_equal(fused.v, separate.v)
+    with h5py.File(a / "fields.h5") as fa, h5py.File(b / "fields.h5") as fb:
+        names = []
+        fa.visit(lambda k: names.append(k) if isinstance(fa[k], h5py.Dataset) else None)
+        assert len(names) > 4
+        for k in names:
+            assert np.array_equal(fa[k][()], fb[k][()]), k
