@@ -19,6 +19,7 @@ BAD = [
     (["--set", "gauges.0.position=[0.5, 0]"], "gauges.0.position"),
     (["--set", "seed=1.5"], "seed"),
     (["--set", "solver.active_set=1"], "solver.active_set"),
+    (["--set", "solver.flush_subnormals='yes'"], "solver.flush_subnormals"),
 ]
 
 

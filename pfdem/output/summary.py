@@ -47,6 +47,7 @@ def write_summary(out: Path, sim, mesh, comm, wall_time: float, stepping_time_s:
         # Cell passes the active set skipped (cells at rest), as a share of cells x steps.
         "active_set": {"enabled": sim.scene.solver.active_set,
                        "skipped_cell_steps_fraction": skipped / max(cells * (steps + 1), 1)},
+        "flush_subnormals": sim.flush_applied,
         "fracture": fracture,
         "zones": zones,
         "energy": {"external_work": w, "dissipated": d, "kinetic": k, "strain": u, "cohesive_elastic": c,

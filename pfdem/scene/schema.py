@@ -147,6 +147,8 @@ class Solver:
     time_step: str = key("fixed", one_of("fixed", "adaptive"),
                          "fixed: one step from the start; adaptive: re-estimated as edges break and contact starts")
     active_set: bool = key(True, boolean(), "compute only the cells and edges the wave has reached (exact: same results)")
+    flush_subnormals: bool = key(True, boolean(),
+                                 "time loop with subnormal numbers (< 2.2e-308) flushed to zero (x86 FTZ/DAZ; speed)")
 
 
 @dataclass

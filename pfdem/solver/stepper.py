@@ -48,6 +48,7 @@ from pfdem.solver import kernels
 from pfdem.solver.active import ActiveSet
 from pfdem.solver.contact import Contact, PartitionContactError
 from pfdem.solver.exchange import GhostExchange
+from pfdem.solver.floating import flushed_subnormals
 from pfdem.solver.model import Model
 
 TINY = 1e-30
@@ -138,6 +139,7 @@ class Simulation:
         self.initial_energy = 0.0  # kinetic energy of an initial velocity (programmatic use)
         self.w_friction = 0.0  # friction work of the counted contact pairs (reset by run)
         self.ppv = {g.name: 0.0 for g in scene.gauges}
+        self.flush_applied = False  # set by run
 
     # ----------------------------------------------------------------- gauges
     def _setup_gauges(self):
@@ -279,6 +281,13 @@ class Simulation:
 
     # ------------------------------------------------------------------- run
     def run(self, out: Path) -> dict:
+        """Step from 0 to t_end writing the outputs into ``out``, with subnormal numbers flushed to
+        zero if ``solver.flush_subnormals`` (pfdem.solver.floating); returns the loop's timing."""
+        with flushed_subnormals(self.scene.solver.flush_subnormals) as applied:
+            self.flush_applied = applied
+            return self._run(out)
+
+    def _run(self, out: Path) -> dict:
         scene, m = self.scene, self.model
         dt, nsteps = self.dt, self.nsteps
         g = scene.geometry
