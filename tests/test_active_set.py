@@ -47,3 +47,38 @@ def test_skipping_cells_at_rest_changes_no_bit_of_the_results(runs, case):
     # ... and yet it skipped work: the wave had not reached every cell from the start.
     assert s_on["active_set"]["skipped_cell_steps_fraction"] > 0.005
     assert s_off["active_set"]["skipped_cell_steps_fraction"] == 0.0
+
+
+@pytest.mark.parametrize("mesh", ["intrinsic", "continuous"])
+def test_the_lists_grown_step_by_step_are_the_lists_the_masks_give(tmp_path, mesh):
+    """The computed cells and edges are merged in as cells wake, not re-selected from the masks
+    every step: at every history row they are exactly what the masks select, in the same
+    order, and the cells still to test are exactly the tested or ghost cells not yet live."""
+    from mpi4py import MPI
+
+    from pfdem.mesh import build_mesh
+    from pfdem.partition import distribute
+    from pfdem.scene import load_scene
+    from pfdem.solver import kernels
+    from pfdem.solver.active import waiting_cells
+    from pfdem.solver.stepper import Simulation
+
+    args = [a for a in (INTRINSIC if mesh == "intrinsic" else CONTINUOUS) if a != "--set"]
+    scene = load_scene("paper-baseline", args + ["output.history_every=0.02e-6"])
+    checked = []
+
+    def compare(sim, t, u, v):
+        a, m = sim.active, sim.model
+        if not a.on:
+            return
+        keep = a.active if m.intrinsic else a.live
+        assert np.array_equal(m.cells_now, kernels.select(m.bulk_cells, keep))
+        if m.intrinsic:
+            assert np.array_equal(m.edges_now, kernels.select(m.coh_active, a.edge_on))
+        test, nlive = waiting_cells(a.tested, a.live, a.is_ghost)
+        assert np.array_equal(np.sort(a.test), test) and nlive == a.nlive
+        checked.append(len(m.cells_now))
+
+    part = distribute(build_mesh(scene), MPI.COMM_WORLD, overlap=scene.contact.ghost_layers)
+    Simulation(scene, part, MPI.COMM_WORLD, monitor=compare).run(tmp_path)
+    assert len(checked) >= 3 and checked[-1] > checked[0]  # the lists did grow while checked

@@ -32,11 +32,12 @@ import numpy as np
 from numba import njit
 
 from pfdem.mesh.topology import dual_graph
-from pfdem.solver.kernels import FAST, select
+from pfdem.solver.kernels import FAST, merge_by_rank, select
 
 
 @njit(**FAST)
-def wake(test, cell_nodes, u, v, live, active, tested, nbr_ptr, nbr, edge_ptr, edge_of, edge_on, intrinsic):
+def wake(test, cell_nodes, u, v, live, active, tested, nbr_ptr, nbr, edge_ptr, edge_of, edge_on, intrinsic, is_ghost,
+         grown, count):
     """Mark live every tested cell with a moving node and grow the sets around it; returns how
     many cells became live."""
     woke = 0
@@ -50,34 +51,51 @@ def wake(test, cell_nodes, u, v, live, active, tested, nbr_ptr, nbr, edge_ptr, e
                 moving = True
         if moving:
             woke += 1
-            mark_live(c, live, active, tested, nbr_ptr, nbr, edge_ptr, edge_of, edge_on, intrinsic)
+            mark_live(c, live, active, tested, nbr_ptr, nbr, edge_ptr, edge_of, edge_on, intrinsic, is_ghost, grown,
+                      count)
     return woke
 
 
 @njit(**FAST)
-def mark_live(c, live, active, tested, nbr_ptr, nbr, edge_ptr, edge_of, edge_on, intrinsic):
+def mark_live(c, live, active, tested, nbr_ptr, nbr, edge_ptr, edge_of, edge_on, intrinsic, is_ghost, grown, count):
     """Cell c is live: it and (intrinsic) its neighbours become active, its edges act, and the
-    neighbours are tested from now on."""
+    neighbours are tested from now on. What changed is appended to ``grown`` (rows: cells
+    made active, cells to test, edges made to act; ``count`` how many of each), each cell
+    and edge at most once over the run."""
     live[c] = True
-    active[c] = True
+    if not active[c]:
+        active[c] = True
+        grown[0, count[0]] = c
+        count[0] += 1
     for j in range(edge_ptr[c], edge_ptr[c + 1]):
-        edge_on[edge_of[j]] = True
+        e = edge_of[j]
+        if not edge_on[e]:
+            edge_on[e] = True
+            grown[2, count[2]] = e
+            count[2] += 1
     for j in range(nbr_ptr[c], nbr_ptr[c + 1]):
         d = nbr[j]
-        if intrinsic:
+        if intrinsic and not active[d]:
             active[d] = True
-        if not live[d]:
+            grown[0, count[0]] = d
+            count[0] += 1
+        if not live[d] and not tested[d]:
             tested[d] = True
+            if not is_ghost[d]:  # ghosts are tested until live anyway
+                grown[1, count[1]] = d
+                count[1] += 1
 
 
 @njit(**FAST)
-def mark_all_live(cells, live, active, tested, nbr_ptr, nbr, edge_ptr, edge_of, edge_on, intrinsic):
+def mark_all_live(cells, live, active, tested, nbr_ptr, nbr, edge_ptr, edge_of, edge_on, intrinsic, is_ghost, grown,
+                  count):
     """mark_live for each of these cells not yet live; returns how many became live."""
     woke = 0
     for c in cells:
         if not live[c]:
             woke += 1
-            mark_live(c, live, active, tested, nbr_ptr, nbr, edge_ptr, edge_of, edge_on, intrinsic)
+            mark_live(c, live, active, tested, nbr_ptr, nbr, edge_ptr, edge_of, edge_on, intrinsic, is_ghost, grown,
+                      count)
     return woke
 
 
@@ -94,6 +112,19 @@ def waiting_cells(tested, live, is_ghost):
             out[k] = c
             k += 1
     return out[:k], nlive
+
+
+@njit(**FAST)
+def still_waiting(test, added, live):
+    """The cells of ``test`` and then of ``added`` not yet live."""
+    out = np.empty(len(test) + len(added), np.int64)
+    k = 0
+    for cells in (test, added):
+        for c in cells:
+            if not live[c]:
+                out[k] = c
+                k += 1
+    return out[:k]
 
 
 class ActiveSet:
@@ -135,23 +166,37 @@ class ActiveSet:
         self.edge_on = np.zeros(max(m.ncoh, 0), bool)
         self.is_ghost = ~part.owned
         self.ncell = ncell
+        # What the last marks changed (cells made active, cells to test, edges made to act).
+        self.grown = np.empty((3, max(ncell, m.ncoh, 1)), np.int64)
+        self.count = np.zeros(3, np.int64)
+        # Position of each cell in the model's bulk_cells (-1: not computed here, a ghost).
+        self.cell_rank = np.full(ncell, -1, np.int64)
+        self.cell_rank[m.bulk_cells] = np.arange(len(m.bulk_cells))
+        self.nlive = 0
+        self.test = None
         self._apply()
+
+    def _marks(self):
+        return (self.live, self.active, self.tested, self.nbr_ptr, self.nbr, self.edge_ptr, self.edge_of,
+                self.edge_on, self.intrinsic, self.is_ghost, self.grown, self.count)
 
     def sources(self, cells) -> None:
         """These cells move from the start (or may at any moment: contact candidates)."""
         if not self.on:
             return
         cells = np.asarray(cells, np.int64)
-        if mark_all_live(cells, self.live, self.active, self.tested, self.nbr_ptr, self.nbr, self.edge_ptr,
-                         self.edge_of, self.edge_on, self.intrinsic):
+        woke = mark_all_live(cells, *self._marks())
+        if woke:
+            self.nlive += woke
             self._apply()
 
     def update(self, u, v) -> None:
         """Wake the tested cells that started moving (after the drift and the ghost exchange)."""
         if not self.on:
             return
-        if wake(self.test, self.model.cell_nodes, u, v, self.live, self.active, self.tested, self.nbr_ptr, self.nbr,
-                self.edge_ptr, self.edge_of, self.edge_on, self.intrinsic):
+        woke = wake(self.test, self.model.cell_nodes, u, v, *self._marks())
+        if woke:
+            self.nlive += woke
             self._apply()
 
     def count_skipped(self) -> None:
@@ -159,13 +204,22 @@ class ActiveSet:
             self.skipped_cell_steps += len(self.model.bulk_cells) - len(self.model.cells_now)
 
     def _apply(self) -> None:
-        """Hand the model its cells, edges and nodes, and list the cells to test next step."""
+        """Hand the model its cells, edges and nodes, and list the cells to test next step: the
+        first time from the masks, then by merging in what the marks since have added."""
         m = self.model
-        # The other rank may move any ghost: ghosts are tested until live.
-        self.test, self.nlive = waiting_cells(self.tested, self.live, self.is_ghost)
         if self.nlive == self.ncell:  # every local cell moves: compute everything from now on
             m.compute_only(m.bulk_cells, None)
             self.on = False
             return
-        keep = self.active if self.intrinsic else self.live
-        m.compute_only(select(m.bulk_cells, keep), self.edge_on if self.intrinsic else None)
+        n_cells, n_tested, n_edges = self.count
+        self.count[:] = 0
+        if self.test is None:
+            # The other rank may move any ghost: ghosts are tested until live.
+            self.test, self.nlive = waiting_cells(self.tested, self.live, self.is_ghost)
+            keep = self.active if self.intrinsic else self.live
+            m.compute_only(select(m.bulk_cells, keep), self.edge_on if self.intrinsic else None)
+            return
+        self.test = still_waiting(self.test, self.grown[1, :n_tested], self.live)
+        # Continuous mesh: a cell is made active only as it becomes live, so the added cells
+        # are the computed ones in both kinds of mesh.
+        m.compute_more(merge_by_rank(m.cells_now, self.grown[0, :n_cells], self.cell_rank), self.grown[2, :n_edges])

@@ -393,6 +393,31 @@ def select(index, mask):
 
 
 @njit(**FAST)
+def merge_by_rank(now, added, rank):
+    """The union of ``now`` (ordered by ``rank``) and the distinct ``added`` (ordered by rank
+    here), ordered by rank; entries of ``added`` with rank < 0 are left out."""
+    keep = np.empty(len(added), np.int64)
+    m = 0
+    for x in added:
+        if rank[x] >= 0:
+            keep[m] = x
+            m += 1
+    keep = keep[:m]
+    keep = keep[np.argsort(rank[keep], kind="mergesort")]
+    out = np.empty(len(now) + m, now.dtype)
+    i = j = k = 0
+    while i < len(now) or j < m:
+        if j == m or (i < len(now) and rank[now[i]] < rank[keep[j]]):
+            out[k] = now[i]
+            i += 1
+        else:
+            out[k] = keep[j]
+            j += 1
+        k += 1
+    return out
+
+
+@njit(**FAST)
 def stiffness_rows(cells, cell_nodes, grad, area, lam, mu, edges, node_a, node_b, normal, tangent, length,
                    stiffness, rows, springs):
     """The Gershgorin row sums sum_j |K_ij| per node and direction, without temporary per-cell

@@ -185,6 +185,9 @@ class Model:
         #: Edges still in the cohesive kernel; released edges (see release_edges) leave it. Kept in
         #: the order of their first cell, so that the edge pass walks the nodes nearly in memory order.
         self.coh_active = np.argsort(self.coh_cells.min(1), kind="stable").astype(np.int64)
+        #: Each edge's position in that order while it is in the kernel, -1 once released.
+        self.edge_rank = np.empty(self.ncoh, np.int64)
+        self.edge_rank[self.coh_active] = np.arange(self.ncoh)
         self.failure_time = np.full(self.ncoh, np.nan)  # s, when the edge became fully damaged
 
     # Per-point views of the per-edge parameters (2 points per edge), for the numpy energies.
@@ -264,14 +267,32 @@ class Model:
         self.cells_now = cells
         self._edge_mask = edges
         self._select_edges()
-        # The nodes that may move: those of the computed cells (all advanced nodes when all are).
-        if len(cells) == len(self.bulk_cells):
-            self.moving = self.advanced
-        elif self.intrinsic:
-            self.moving = kernels.corner_nodes(cells)
-        else:
-            nodes = np.unique(self.cell_nodes[cells])
-            self.moving = nodes[self.part.vertex_owned[nodes]]
+        self._moving = None
+
+    def compute_more(self, cells, edges) -> None:
+        """Grow the restriction of :meth:`compute_only`: these cells (the new list, in
+        bulk_cells' order) and these edges more (made to act since; their mask already says so),
+        merged into the edge list in the kernel's order, released edges left out."""
+        self.cells_now = cells
+        if self.intrinsic and len(edges):
+            self.edges_now = kernels.merge_by_rank(self.edges_now, edges, self.edge_rank)
+        self._moving = None
+
+    @property
+    def moving(self) -> np.ndarray:
+        """The nodes that may move: those of the computed cells (all advanced nodes when all
+        are). Formed when first asked for after a change of the cells: the fused cell pass
+        drifts and kicks its cells' nodes itself and needs no list."""
+        if self._moving is None:
+            cells = self.cells_now
+            if len(cells) == len(self.bulk_cells):
+                self._moving = self.advanced
+            elif self.intrinsic:
+                self._moving = kernels.corner_nodes(cells)
+            else:
+                nodes = np.unique(self.cell_nodes[cells])
+                self._moving = nodes[self.part.vertex_owned[nodes]]
+        return self._moving
 
     def _select_edges(self):
         act = self.coh_active
@@ -297,6 +318,7 @@ class Model:
         keep = np.ones(self.ncoh, bool)
         keep[out] = False
         self.coh_active = kernels.select(self.coh_active, keep)
+        self.edge_rank[out] = -1
         self.n_open = 0
         # Their points no longer act on the nodes (the gather still reads their slots).
         self.point_force.reshape(-1, 2, 2)[out] = 0.0
