@@ -12,8 +12,9 @@ an output file) is a defect and is reported as such.
 ``cfl``
     ``solver.cfl`` from 0.5 upwards on the elastic ring (bulk only, h = 0.5 mm), on the same
     ring with never-breaking cohesive edges (bulk + penalty), both for 20 us so that a slowly
-    growing instability shows, and on the paper baseline for 3 us
-    (fracture and contact). The largest stable cfl, refined by bisection, is the measured limit
+    growing instability shows, on the paper baseline for 3 us (fracture and contact; nearly
+    every edge breaks) and on the paper baseline at 0.1 GPa for 8 us (a third of the edges
+    stay intact). The largest stable cfl, refined by bisection, is the measured limit
     over the estimate: it must be >= 1 (the estimate is safe) and <= 2 (not more than 2x too
     cautious). With fracture, a too-large step can stay bounded by breaking edges that should
     not break (softening absorbs the growing mode), so the table also gives the largest cfl whose
@@ -62,6 +63,10 @@ SCENES = {  # name -> (preset, settings given the pulse file); the rings ring on
     "ring": lambda pulse: ("paper-baseline", ring(pulse, t_end=20e-6) + ["interfaces.model='none'"]),
     "ring-cohesive": lambda pulse: ("paper-baseline", ring(pulse, t_end=20e-6) + never_breaking(20)),
     "baseline-3us": lambda pulse: ("paper-baseline", ["t_end=3e-6", "output.every=1e-6"]),
+    # A tenth of the pressure: a third of the edges stay intact to 8 us, so a too-large step
+    # cannot hide behind edges that break anyway (at full pressure nearly all do by 3 us).
+    "baseline-0.1GPa-8us": lambda pulse: ("paper-baseline", ["t_end=8e-6", "output.every=2e-6",
+                                                            "explosive.initial_pressure=0.1e9"]),
 }
 
 
