@@ -32,7 +32,7 @@ import numpy as np
 from numba import njit
 
 from pfdem.mesh.topology import dual_graph
-from pfdem.solver.kernels import FAST, merge_by_rank, select
+from pfdem.solver.kernels import FAST, select
 
 
 @njit(**FAST)
@@ -169,9 +169,6 @@ class ActiveSet:
         # What the last marks changed (cells made active, cells to test, edges made to act).
         self.grown = np.empty((3, max(ncell, m.ncoh, 1)), np.int64)
         self.count = np.zeros(3, np.int64)
-        # Position of each cell in the model's bulk_cells (-1: not computed here, a ghost).
-        self.cell_rank = np.full(ncell, -1, np.int64)
-        self.cell_rank[m.bulk_cells] = np.arange(len(m.bulk_cells))
         self.nlive = 0
         self.test = None
         self._apply()
@@ -222,4 +219,4 @@ class ActiveSet:
         self.test = still_waiting(self.test, self.grown[1, :n_tested], self.live)
         # Continuous mesh: a cell is made active only as it becomes live, so the added cells
         # are the computed ones in both kinds of mesh.
-        m.compute_more(merge_by_rank(m.cells_now, self.grown[0, :n_cells], self.cell_rank), self.grown[2, :n_edges])
+        m.compute_more(self.grown[0, :n_cells], self.grown[2, :n_edges])

@@ -393,28 +393,20 @@ def select(index, mask):
 
 
 @njit(**FAST)
-def merge_by_rank(now, added, rank):
-    """The union of ``now`` (ordered by ``rank``) and the distinct ``added`` (ordered by rank
-    here), ordered by rank; entries of ``added`` with rank < 0 are left out."""
-    keep = np.empty(len(added), np.int64)
-    m = 0
-    for x in added:
-        if rank[x] >= 0:
-            keep[m] = x
-            m += 1
-    keep = keep[:m]
-    keep = keep[np.argsort(rank[keep], kind="mergesort")]
-    out = np.empty(len(now) + m, now.dtype)
-    i = j = k = 0
-    while i < len(now) or j < m:
-        if j == m or (i < len(now) and rank[now[i]] < rank[keep[j]]):
-            out[k] = now[i]
+def merge_sorted(a, a_key, b, b_key):
+    """Merge two lists ordered by their keys (a_key, b_key ascending) into one, with its keys."""
+    n = len(a) + len(b)
+    out = np.empty(n, a.dtype)
+    key = np.empty(n, a_key.dtype)
+    i = j = 0
+    for k in range(n):
+        if j == len(b) or (i < len(a) and a_key[i] < b_key[j]):
+            out[k], key[k] = a[i], a_key[i]
             i += 1
         else:
-            out[k] = keep[j]
+            out[k], key[k] = b[j], b_key[j]
             j += 1
-        k += 1
-    return out
+    return out, key
 
 
 @njit(**FAST)

@@ -35,6 +35,15 @@ from pfdem.mesh.topology import BOREHOLE, GRAIN_BOUNDARY, INTRAGRANULAR
 from pfdem.solver import kernels
 
 
+def merged(now, now_rank, added, rank):
+    """``now`` (ordered by ``rank``, whose values at ``now`` are ``now_rank``) with the distinct
+    ``added`` not in it inserted in that order, those of negative rank left out; and the ranks."""
+    added = added[rank[added] >= 0]
+    r = rank[added]
+    order = np.argsort(r, kind="stable")
+    return kernels.merge_sorted(now, now_rank, added[order], r[order])
+
+
 def cell_materials(scene, part):
     """Young's modulus, Poisson ratio and density of every local cell.
 
@@ -108,6 +117,9 @@ class Model:
         self.nnodes = len(self.X)
         self.mass = np.bincount(self.cell_nodes[self.bulk_cells].ravel(),
                                 np.repeat(self.rho[self.bulk_cells] * self.area[self.bulk_cells] / 3, 3), minlength=self.nnodes)
+        #: Each cell's position in bulk_cells (-1: not computed here, a ghost).
+        self.cell_rank = np.full(ncell, -1, np.int64)
+        self.cell_rank[self.bulk_cells] = np.arange(len(self.bulk_cells))
         self._setup_cohesive(scene, part)
         self._setup_borehole(part, g)
         self._edge_mask = None
@@ -117,6 +129,7 @@ class Model:
     def _setup_cohesive(self, scene, part):
         self.ncoh = 0
         self.coh_active = np.zeros(0, np.int64)
+        self.edge_rank = np.zeros(0, np.int64)
         self.n_full = self.n_open = 0
         if not self.intrinsic:  # no cohesive edges: empty arrays where the kernels take them
             self.nodeA = self.nodeB = np.zeros((0, 2), np.int64)
@@ -265,17 +278,18 @@ class Model:
         (a mask over all edges) and the drift and kick to these cells' nodes: the active set.
         Edges leaving the kernel stay out."""
         self.cells_now = cells
+        self._cells_rank = self.cell_rank[cells]
         self._edge_mask = edges
         self._select_edges()
         self._moving = None
 
     def compute_more(self, cells, edges) -> None:
-        """Grow the restriction of :meth:`compute_only`: these cells (the new list, in
-        bulk_cells' order) and these edges more (made to act since; their mask already says so),
-        merged into the edge list in the kernel's order, released edges left out."""
-        self.cells_now = cells
+        """Grow the restriction of :meth:`compute_only` by these cells (ghosts left out) and these
+        edges (made to act since; their mask already says so; released ones left out), merged
+        into the lists in their orders."""
+        self.cells_now, self._cells_rank = merged(self.cells_now, self._cells_rank, cells, self.cell_rank)
         if self.intrinsic and len(edges):
-            self.edges_now = kernels.merge_by_rank(self.edges_now, edges, self.edge_rank)
+            self.edges_now, self._edges_rank = merged(self.edges_now, self._edges_rank, edges, self.edge_rank)
         self._moving = None
 
     @property
@@ -297,6 +311,7 @@ class Model:
     def _select_edges(self):
         act = self.coh_active
         self.edges_now = act if self._edge_mask is None else kernels.select(act, self._edge_mask)
+        self._edges_rank = self.edge_rank[self.edges_now]
 
     def newly_full_edges(self, t: float) -> np.ndarray:
         """The edges that became fully damaged in the last force evaluation; their failure time is t."""
