@@ -27,6 +27,20 @@ def test_candidate_search_finds_exactly_the_brute_force_pairs():
     assert len(i) > len(nodes)
 
 
+def test_the_cells_and_nodes_reaching_a_box_are_those_a_direct_test_finds():
+    """search.reaching, which keeps the extension's searches near the new faces."""
+    rng = np.random.default_rng(3)
+    mesh = block_mesh([(0, 0, 3e-3, 2e-3, 0)], H)
+    x = mesh.points[mesh.cells].reshape(-1, 2) + rng.normal(size=(3 * len(mesh.cells), 2)) * 2e-5
+    cell_nodes = np.arange(3 * len(mesh.cells)).reshape(-1, 3)
+    lo, hi = np.array([1e-3, 0.5e-3]), np.array([1.6e-3, 0.9e-3])
+    cells, nodes = search.reaching(x, cell_nodes, lo, hi)
+    corners = x[cell_nodes]
+    meets = ((corners.max(1) >= lo) & (corners.min(1) <= hi)).all(1)
+    assert np.array_equal(cells, np.flatnonzero(meets)) and 0 < len(cells) < len(cell_nodes)
+    assert np.array_equal(nodes, np.flatnonzero(((x >= lo) & (x <= hi)).all(1)))
+
+
 def run_collision(tmp_path, v=5.0, gap=0.05e-3):
     """Two equal elastic blocks 2 x 1 mm meeting head-on at +-v, frictionless."""
     mesh = block_mesh([(0, 0, 2e-3, 1e-3, 0), (2e-3 + gap, 0, 2e-3, 1e-3, 0)], H)

@@ -61,6 +61,14 @@ def ranges(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     return start + np.arange(n.sum())
 
 
+def sorted_member(table: np.ndarray, values: np.ndarray) -> np.ndarray:
+    """Whether each of ``values`` is in the sorted array ``table`` (a binary search each)."""
+    if len(table) == 0:
+        return np.zeros(len(values), bool)
+    pos = np.minimum(np.searchsorted(table, values), len(table) - 1)
+    return table[pos] == values
+
+
 def contact_applies(scene) -> bool:
     """Contact needs fragments: the penalty model on an intrinsic cohesive mesh."""
     return scene.contact.model == "penalty" and scene.interfaces.model == "intrinsic"
@@ -241,8 +249,8 @@ class Contact:
     def _layer_positions(self, layer: np.ndarray, u):
         """The layer's nodes, their current positions only, and their numbers 0.. in the
         layer's order as a (cells, 3) table: the search works on these compact arrays."""
-        nodes = self.model.cell_nodes[layer].ravel()
-        return nodes, self.model.X[nodes] + u[nodes], np.arange(len(nodes)).reshape(-1, 3)
+        nodes, x = search.positions(self.model.X, u, self.model.cell_nodes, layer)
+        return nodes, x, np.arange(len(nodes)).reshape(-1, 3)
 
     def _canonical_pairs(self, a, b):
         """Unordered pairs of local cells with an owned one, each once, the lower serial id first,
@@ -293,21 +301,23 @@ class Contact:
         start = time.perf_counter()
         m = self.model
         grown = self._surface_layer(np.unique(np.concatenate(self.new_faces)))
-        added = np.setdiff1d(grown, self.layer, assume_unique=True)
+        added = grown[~sorted_member(self.layer, grown)]
         if len(added):
-            layer = np.union1d(self.layer, added)
+            layer = np.insert(self.layer, np.searchsorted(self.layer, added), added)
             _, x, local = self._layer_positions(layer, u)
             new = np.searchsorted(layer, added)  # positions of the added cells in the layer
             new_nodes = local[new].ravel()
             margin = self.margin + 2.0 * move
-            # New nodes against every layer cell, then every layer node against the new cells.
-            i1, j1 = search.candidate_pairs(x, new_nodes, new_nodes // 3, np.arange(len(layer)), local, margin)
-            all_nodes = local.ravel()
-            i2, j2 = search.candidate_pairs(x, all_nodes, all_nodes // 3, new, local, margin)
-            a = np.concatenate([new_nodes[i1] // 3, all_nodes[i2] // 3])
-            b = np.concatenate([j1, new[j2]])
+            # New nodes against the layer cells, then the layer nodes against the new cells. Either
+            # way a candidate's node lies within the margin of a new cell's nodes' box, so only
+            # the layer cells and nodes that reach that box take part.
+            near, near_nodes = search.reaching(x, local, x[new_nodes].min(0) - margin, x[new_nodes].max(0) + margin)
+            i1, j1 = search.candidate_pairs(x, new_nodes, new_nodes // 3, near, local, margin)
+            i2, j2 = search.candidate_pairs(x, near_nodes, near_nodes // 3, new, local, margin)
+            a = np.concatenate([new_nodes[i1] // 3, near_nodes[i2] // 3])
+            b = np.concatenate([near[j1], new[j2]])
             a, b, key = self._canonical_pairs(layer[a], layer[b])
-            fresh = ~np.isin(key, self.pair_key, assume_unique=True)
+            fresh = ~sorted_member(self.pair_key, key)
             if fresh.any():
                 a, b, key = a[fresh], b[fresh], key[fresh]
                 pos = np.searchsorted(self.pair_key, key)

@@ -84,6 +84,44 @@ def candidate_pairs(x, node_list, node_cell, cell_list, cell_nodes, margin):
 
 
 @njit(cache=True)
+def reaching(x, cell_nodes, lo, hi):
+    """The cells (rows of cell_nodes) whose box meets the box [lo, hi], and the nodes (rows of
+    x) inside it."""
+    cells = np.empty(len(cell_nodes), np.int64)
+    nc = 0
+    for c in range(len(cell_nodes)):
+        meets = True
+        for d in range(2):
+            a, b, e = x[cell_nodes[c, 0], d], x[cell_nodes[c, 1], d], x[cell_nodes[c, 2], d]
+            if max(a, b, e) < lo[d] or min(a, b, e) > hi[d]:
+                meets = False
+        if meets:
+            cells[nc] = c
+            nc += 1
+    nodes = np.empty(len(x), np.int64)
+    nn = 0
+    for i in range(len(x)):
+        if lo[0] <= x[i, 0] <= hi[0] and lo[1] <= x[i, 1] <= hi[1]:
+            nodes[nn] = i
+            nn += 1
+    return cells[:nc], nodes[:nn]
+
+
+@njit(cache=True)
+def positions(X, u, cell_nodes, cells):
+    """The nodes of these cells, in order, and their current positions X + u."""
+    nodes = np.empty(3 * len(cells), np.int64)
+    x = np.empty((3 * len(cells), 2))
+    for j in range(len(cells)):
+        for i in range(3):
+            n = cell_nodes[cells[j], i]
+            nodes[3 * j + i] = n
+            x[3 * j + i, 0] = X[n, 0] + u[n, 0]
+            x[3 * j + i, 1] = X[n, 1] + u[n, 1]
+    return nodes, x
+
+
+@njit(cache=True)
 def largest_move(u, u_built, nodes):
     """max |u[nodes[k]] - u_built[k]|: how far any of the nodes moved since the last build."""
     worst = 0.0
