@@ -119,11 +119,14 @@ def still_waiting(test, added, live):
     """The cells of ``test`` and then of ``added`` not yet live."""
     out = np.empty(len(test) + len(added), np.int64)
     k = 0
-    for cells in (test, added):
-        for c in cells:
-            if not live[c]:
-                out[k] = c
-                k += 1
+    for c in test:
+        if not live[c]:
+            out[k] = c
+            k += 1
+    for c in added:
+        if not live[c]:
+            out[k] = c
+            k += 1
     return out[:k]
 
 
@@ -167,7 +170,7 @@ class ActiveSet:
         self.is_ghost = ~part.owned
         self.ncell = ncell
         # What the last marks changed (cells made active, cells to test, edges made to act).
-        self.grown = np.empty((3, max(ncell, m.ncoh, 1)), np.int64)
+        self.grown = np.empty((3, max(ncell, m.ncoh, 1)), np.int32)
         self.count = np.zeros(3, np.int64)
         self.nlive = 0
         self.test = None

@@ -118,7 +118,7 @@ class Model:
         self.mass = np.bincount(self.cell_nodes[self.bulk_cells].ravel(),
                                 np.repeat(self.rho[self.bulk_cells] * self.area[self.bulk_cells] / 3, 3), minlength=self.nnodes)
         #: Each cell's position in bulk_cells (-1: not computed here, a ghost).
-        self.cell_rank = np.full(ncell, -1, np.int64)
+        self.cell_rank = np.full(ncell, -1, np.int32)
         self.cell_rank[self.bulk_cells] = np.arange(len(self.bulk_cells))
         self._setup_cohesive(scene, part)
         self._setup_borehole(part, g)
@@ -129,7 +129,7 @@ class Model:
     def _setup_cohesive(self, scene, part):
         self.ncoh = 0
         self.coh_active = np.zeros(0, np.int64)
-        self.edge_rank = np.zeros(0, np.int64)
+        self.edge_rank = np.zeros(0, np.int32)
         self.n_full = self.n_open = 0
         if not self.intrinsic:  # no cohesive edges: empty arrays where the kernels take them
             self.nodeA = self.nodeB = np.zeros((0, 2), np.int64)
@@ -199,7 +199,7 @@ class Model:
         #: the order of their first cell, so that the edge pass walks the nodes nearly in memory order.
         self.coh_active = np.argsort(self.coh_cells.min(1), kind="stable").astype(np.int64)
         #: Each edge's position in that order while it is in the kernel, -1 once released.
-        self.edge_rank = np.empty(self.ncoh, np.int64)
+        self.edge_rank = np.empty(self.ncoh, np.int32)
         self.edge_rank[self.coh_active] = np.arange(self.ncoh)
         self.failure_time = np.full(self.ncoh, np.nan)  # s, when the edge became fully damaged
 
