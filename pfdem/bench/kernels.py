@@ -3,7 +3,8 @@
     ./run python -m pfdem.bench.kernels [--set geometry.h_inner=0.06e-3 --set geometry.h_outer=0.06e-3]
 
 Builds the mesh and the model (serial), then times the cohesive edge pass, the cell pass
-(bulk plus the gather of the edges' point forces), drift + kick, and a force-array
+(bulk plus the gather of the edges' point forces), the fused cell pass the time loop runs
+(the same plus the kick and the drift of its nodes), the separate drift + kick, and a force-array
 allocation (median of 10 calls each, after a warm-up), at small random displacements
 (every edge below initiation, as ahead of a crack) and in ns per cell or edge.
 """
@@ -60,6 +61,12 @@ def main() -> None:
         cells = median_s(lambda: kernels.bulk_forces(u, m.cell_nodes, m.cells_now, m.grad, m.area, m.lam, m.mu,
                                                      m.corotational, f))
     print(f"cell pass   {1e3 * cells:8.2f} ms  {1e9 * cells / ncell:6.1f} ns per cell")
+    if m.ncoh:
+        flags = np.zeros(len(m.cell_nodes), bool)
+        fused = median_s(lambda: kernels.cell_step(u, v, vn, inv, m.cells_now, m.grad, m.area, m.lam, m.mu,
+                                                   m.corotational, m.slot, m.side, m.point_force, m.couple, flags,
+                                                   f, 1e-12, False, True))
+        print(f"fused cell  {1e3 * fused:8.2f} ms  {1e9 * fused / ncell:6.1f} ns per cell (bulk + kick + drift)")
     nodes = median_s(lambda: (kernels.drift(m.advanced, u, v, du, 1e-12),
                               kernels.kick(m.advanced, f, inv, v, vn, 1e-12)))
     print(f"drift+kick  {1e3 * nodes:8.2f} ms  {1e9 * nodes / len(m.advanced):6.1f} ns per node")

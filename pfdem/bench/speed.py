@@ -38,17 +38,18 @@ PHASES = ("bulk", "cohesive", "search", "contact", "load", "exchange", "active",
 
 #: Bytes streamed per step (float64 = 8, int64 index = 8, int32 slot = 4; read + write counted
 #: twice), by entity, for the intrinsic layout of pfdem.solver.kernels:
-#: - a cell (the cell pass) reads its index, 6 gradient terms, area, lambda, mu, its 3 nodes' u,
-#:   their 2 slots (int32) and sides (int8), and writes their forces;
+#: - a cell (the fused cell pass, kernels.cell_step) reads its index, 6 gradient terms, area,
+#:   lambda, mu, and for its 3 nodes 1/m, the 2 slots (int32) and sides (int8), and reads and
+#:   writes u and v_half (the kick and the drift are part of the pass; v_{n+1} is written
+#:   only on output steps and not counted);
 #: - an edge (the edge pass) reads its index, 4 node ids, its frame (n, t), length, (K_n, K_s),
 #:   its law row, owner flag, 4 nodes' u, reads + writes damage and separations at 2 points,
 #:   writes 2 point forces and its couple, which the cell pass reads back;
-#: - a node is drifted (index, u read + write, v_half, du) and kicked (index, f, 1/m, v_half
-#:   read + write, v_now).
+#: - a node has no pass of its own.
 BYTES = {
-    "cell": 8 + 6 * 8 + 3 * 8 + 3 * 2 * 8 + 3 * (2 * 4 + 2) + 3 * 2 * 8,
+    "cell": 8 + 6 * 8 + 3 * 8 + 3 * (8 + 2 * 4 + 2) + 3 * 2 * (2 * 8 * 2),
     "edge": 8 + 4 * 8 + 4 * 8 + 8 + 2 * 8 + 2 + 4 * 2 * 8 + 2 * (8 * 2 + 2 * 8 * 2) + 2 * (3 * 2 * 8),
-    "node": (8 + 2 * 8 * 2 + 2 * 8 + 2 * 8) + (8 + 2 * 8 + 8 + 2 * 8 * 2 + 2 * 8),
+    "node": 0,
 }
 
 
@@ -93,11 +94,14 @@ def run(out: Path, cases, ranks_list, repeat: int = 3, say=print) -> list[dict]:
             b = bytes_per_cell_step(rows[0]["cells"], rows[0]["edges"], rows[0]["nodes"])
             row["bytes_per_cell_step"] = b
             row["roofline_cell_steps_per_s_per_core"] = bw / b
-            row["fraction_of_roofline"] = row["cell_steps_per_s_per_core"] / row["roofline_cell_steps_per_s_per_core"]
+            # Only the computed cell passes stream their bytes.
+            row["fraction_of_roofline"] = (row["computed_cell_steps_per_s_per_core"]
+                                           / row["roofline_cell_steps_per_s_per_core"])
             summary.append(row)
             say(f"  {case} on {ranks}: {row['stepping_s']:.2f} s stepping, {row['wall_s']:.2f} s wall, "
                 f"{row['cell_steps_per_s_per_core']:.3g} cell-steps/s per core "
-                f"({100 * row['fraction_of_roofline']:.0f} % of the roofline), {row['peak_memory_mb']:.0f} MB; "
+                f"({row['computed_cell_steps_per_s_per_core']:.3g} computed, {100 * row['fraction_of_roofline']:.0f} % "
+                f"of the roofline), {row['peak_memory_mb']:.0f} MB; "
                 + ", ".join(f"{p} {row[p + '_s']:.2f}" for p in PHASES))
     for r in summary:
         base = next((x for x in summary if x["case"] == r["case"] and x["ranks"] == 1), None)
