@@ -62,6 +62,19 @@ def simulate(mesh, scene, out, comm=MPI.COMM_WORLD, **hooks):
     return sim
 
 
+def twin_runs(tmp_path, mesh, scene, switch, **hooks):
+    """Run ``scene`` on ``mesh`` twice, into tmp_path/True and tmp_path/False, calling
+    ``switch(True)`` and then ``switch(False)`` before each (a setting compared on and off);
+    returns {True: (out, sim), False: (out, sim)}."""
+    runs = {}
+    for on in (True, False):
+        switch(on)
+        out = tmp_path / str(on)
+        out.mkdir()
+        runs[on] = (out, simulate(mesh, scene, out, **hooks))
+    return runs
+
+
 def momentum(sim, v):
     """This rank's share of the total linear momentum sum m v (kg m/s per m)."""
     m = sim.model

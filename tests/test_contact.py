@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from pfdem.solver import search
-from tests.fragments import block_mesh, block_scene, momentum, simulate
+from tests.fragments import block_mesh, block_scene, momentum, simulate, twin_runs
 
 H = 0.25e-3  # element leg, m
 
@@ -179,25 +179,15 @@ def test_extending_the_candidate_list_with_new_faces_gives_the_forces_of_full_re
     """As edges break, their faces join the surface layer. Adding only the new cells' pairs
     (searched with the margin grown by how far the layer has moved) keeps the list complete:
     the run is the same to the last bit as one that rebuilds the whole list each time."""
-    from mpi4py import MPI
-
     from pfdem.mesh import build_mesh
-    from pfdem.partition import distribute
     from pfdem.scene import load_scene
     from pfdem.solver.contact import Contact
-    from pfdem.solver.stepper import Simulation
 
     scene = load_scene("paper-baseline", ["t_end=2e-6", "output.every=0", "geometry.h_outer=1.2e-3"])
-    mesh = build_mesh(scene)
-    runs = {}
-    for extend in (True, False):
-        monkeypatch.setattr(Contact, "extend_on_new_faces", extend)
-        out = tmp_path / str(extend)
-        out.mkdir()
-        sim = Simulation(scene, distribute(mesh, MPI.COMM_WORLD), MPI.COMM_WORLD)
-        sim.run(out)
-        runs[extend] = (out, sim.contact)
-    (a, ca), (b, cb) = runs[True], runs[False]
+    runs = twin_runs(tmp_path, build_mesh(scene), scene,
+                     lambda extend: monkeypatch.setattr(Contact, "extend_on_new_faces", extend))
+    (a, sa), (b, sb) = runs[True], runs[False]
+    ca, cb = sa.contact, sb.contact
     assert ca.additions > 10 * ca.rebuilds and cb.additions == 0  # the extension did the work
     for name in ("energy.csv", "gauges.csv"):
         assert (a / name).read_bytes() == (b / name).read_bytes()

@@ -9,10 +9,9 @@ step, kernels.drift), every history row, frame and damage value must come out th
 import h5py
 import numpy as np
 import pytest
-from mpi4py import MPI
+from tests.fragments import twin_runs
 
 from pfdem.mesh import build_mesh
-from pfdem.partition import distribute
 from pfdem.scene import load_scene
 from pfdem.solver.stepper import Simulation
 
@@ -25,15 +24,8 @@ def test_the_fused_cell_pass_changes_no_bit_of_a_fracturing_run(tmp_path, monkey
     """Paper baseline to 2 us: damage, fragments, contact and the JWL wall load all act; with a
     new step size every 100 steps and friction, whose slip needs the last step's u."""
     scene = load_scene("paper-baseline", COARSE + extra)
-    mesh = build_mesh(scene)
-    runs = {}
-    for fused in (True, False):
-        monkeypatch.setattr(Simulation, "fuse_cell_pass", fused)
-        out = tmp_path / str(fused)
-        out.mkdir()
-        sim = Simulation(scene, distribute(mesh, MPI.COMM_WORLD, overlap=scene.contact.ghost_layers), MPI.COMM_WORLD)
-        sim.run(out)
-        runs[fused] = (out, sim)
+    runs = twin_runs(tmp_path, build_mesh(scene), scene,
+                     lambda fused: monkeypatch.setattr(Simulation, "fuse_cell_pass", fused))
     (a, fused), (b, separate) = runs[True], runs[False]
     assert fused.f_int is None and separate.f_int is not None  # the two ways did run
     assert fused.contact.on and fused.contact.rebuilds > 0 and fused.model.n_full >= 0
