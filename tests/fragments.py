@@ -70,7 +70,7 @@ def twin_runs(tmp_path, mesh, scene, switch, **hooks):
     for on in (True, False):
         switch(on)
         out = tmp_path / str(on)
-        out.mkdir()
+        out.mkdir(exist_ok=True)  # by every rank
         runs[on] = (out, simulate(mesh, scene, out, **hooks))
     return runs
 

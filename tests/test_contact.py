@@ -33,12 +33,20 @@ def test_the_cells_and_nodes_reaching_a_box_are_those_a_direct_test_finds():
     mesh = block_mesh([(0, 0, 3e-3, 2e-3, 0)], H)
     x = mesh.points[mesh.cells].reshape(-1, 2) + rng.normal(size=(3 * len(mesh.cells), 2)) * 2e-5
     cell_nodes = np.arange(3 * len(mesh.cells)).reshape(-1, 3)
-    lo, hi = np.array([1e-3, 0.5e-3]), np.array([1.6e-3, 0.9e-3])
-    cells, nodes = search.reaching(x, cell_nodes, lo, hi)
+    lo, hi, margin = np.array([1e-3, 0.5e-3]), np.array([1.6e-3, 0.9e-3]), 0.3 * H
+    cells, nodes = search.reaching(x, cell_nodes, lo, hi, margin)
     corners = x[cell_nodes]
-    meets = ((corners.max(1) >= lo) & (corners.min(1) <= hi)).all(1)
+    meets = ((corners.max(1) + margin >= lo) & (corners.min(1) - margin <= hi)).all(1)
     assert np.array_equal(cells, np.flatnonzero(meets)) and 0 < len(cells) < len(cell_nodes)
-    assert np.array_equal(nodes, np.flatnonzero(((x >= lo) & (x <= hi)).all(1)))
+    assert np.array_equal(nodes, np.flatnonzero(((x >= lo - margin) & (x <= hi + margin)).all(1)))
+    # Complete: every candidate pair of a point of the box is among the cells kept, and every
+    # candidate node of a cell inside the box among the nodes kept (the brute-force search).
+    inside = np.flatnonzero(((x >= lo) & (x <= hi)).all(1))
+    i, j = search.brute_force_pairs(x, inside, inside // 3, np.arange(len(cell_nodes)), cell_nodes, margin)
+    assert len(j) and np.isin(j, cells).all()
+    within = np.flatnonzero(((corners >= lo) & (corners <= hi)).all((1, 2)))
+    i, j = search.brute_force_pairs(x, np.arange(len(x)), np.arange(len(x)) // 3, within, cell_nodes, margin)
+    assert len(i) and np.isin(i, nodes).all()
 
 
 def run_collision(tmp_path, v=5.0, gap=0.05e-3):

@@ -28,7 +28,7 @@ def test_the_fused_cell_pass_changes_no_bit_of_a_fracturing_run(tmp_path, monkey
                      lambda fused: monkeypatch.setattr(Simulation, "fuse_cell_pass", fused))
     (a, fused), (b, separate) = runs[True], runs[False]
     assert fused.f_int is None and separate.f_int is not None  # the two ways did run
-    assert fused.contact.on and fused.contact.rebuilds > 0 and fused.model.n_full >= 0
+    assert fused.contact.on and fused.contact.rebuilds > 0
     assert (fused.model.damage >= 1).sum() > 50  # edges broke
     if extra:
         assert fused.step_changes > 0 and fused.w_friction > 0
@@ -42,3 +42,22 @@ def test_the_fused_cell_pass_changes_no_bit_of_a_fracturing_run(tmp_path, monkey
         assert len(names) > 4
         for k in names:
             assert np.array_equal(fa[k][()], fb[k][()]), k
+
+
+def test_the_fused_cell_pass_with_contact_from_the_first_step(tmp_path, monkeypatch):
+    """Two blocks meeting head-on: several bodies, so contact acts from step one, and an
+    initial velocity instead of a wall load."""
+    from tests.fragments import block_mesh, block_scene
+
+    h = 0.25e-3
+    mesh = block_mesh([(0, 0, 2e-3, 1e-3, 0), (2.05e-3, 0, 2e-3, 1e-3, 0)], h)
+    scene = block_scene((1e-3, 0.5e-3), 8e-6)
+    runs = twin_runs(tmp_path, mesh, scene, lambda fused: monkeypatch.setattr(Simulation, "fuse_cell_pass", fused),
+                     initial_velocity=lambda X, C: np.where(X[:, :1] < 2.025e-3, 5.0, -5.0) * [1.0, 0.0])
+    (a, fused), (b, separate) = runs[True], runs[False]
+    assert fused.f_int is None and separate.f_int is not None
+    left = fused.model.X[:, 0] < 2.025e-3
+    assert fused.v[left, 0].mean() < -2.5  # the blocks met and bounced back
+    for name in ("energy.csv", "gauges.csv"):
+        assert (a / name).read_bytes() == (b / name).read_bytes(), name
+    assert np.array_equal(fused.u, separate.u) and np.array_equal(fused.v, separate.v)

@@ -309,9 +309,9 @@ class Contact:
             new_nodes = local[new].ravel()
             margin = self.margin + 2.0 * move
             # New nodes against the layer cells, then the layer nodes against the new cells. Either
-            # way a candidate's node lies within the margin of a new cell's nodes' box, so only
-            # the layer cells and nodes that reach that box take part.
-            near, near_nodes = search.reaching(x, local, x[new_nodes].min(0) - margin, x[new_nodes].max(0) + margin)
+            # way a candidate's node lies within the margin of the new nodes' box, so only the
+            # layer cells and nodes that reach that box take part.
+            near, near_nodes = search.reaching(x, local, x[new_nodes].min(0), x[new_nodes].max(0), margin)
             i1, j1 = search.candidate_pairs(x, new_nodes, new_nodes // 3, near, local, margin)
             i2, j2 = search.candidate_pairs(x, near_nodes, near_nodes // 3, new, local, margin)
             a = np.concatenate([new_nodes[i1] // 3, near_nodes[i2] // 3])

@@ -84,24 +84,27 @@ def candidate_pairs(x, node_list, node_cell, cell_list, cell_nodes, margin):
 
 
 @njit(cache=True)
-def reaching(x, cell_nodes, lo, hi):
-    """The cells (rows of cell_nodes) whose box meets the box [lo, hi], and the nodes (rows of
-    x) inside it."""
+def reaching(x, cell_nodes, lo, hi, margin):
+    """For the points of the box [lo, hi]: the cells (rows of cell_nodes) whose box grown by
+    ``margin`` meets it, and the nodes (rows of x) inside it grown by ``margin``. The bounds
+    are rounded as :func:`candidate_pairs` rounds them, so that no candidate of a point of
+    the box, or of a cell inside it, is left out."""
     cells = np.empty(len(cell_nodes), np.int64)
     nc = 0
     for c in range(len(cell_nodes)):
         meets = True
         for d in range(2):
             a, b, e = x[cell_nodes[c, 0], d], x[cell_nodes[c, 1], d], x[cell_nodes[c, 2], d]
-            if max(a, b, e) < lo[d] or min(a, b, e) > hi[d]:
+            if max(a, b, e) + margin < lo[d] or min(a, b, e) - margin > hi[d]:
                 meets = False
         if meets:
             cells[nc] = c
             nc += 1
+    glo0, glo1, ghi0, ghi1 = lo[0] - margin, lo[1] - margin, hi[0] + margin, hi[1] + margin
     nodes = np.empty(len(x), np.int64)
     nn = 0
     for i in range(len(x)):
-        if lo[0] <= x[i, 0] <= hi[0] and lo[1] <= x[i, 1] <= hi[1]:
+        if glo0 <= x[i, 0] <= ghi0 and glo1 <= x[i, 1] <= ghi1:
             nodes[nn] = i
             nn += 1
     return cells[:nc], nodes[:nn]

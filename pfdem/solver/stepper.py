@@ -295,6 +295,8 @@ class Simulation:
         self.area_unit = math.pi * max(g.inner_radius, 1e-9) ** 2 * 2.0**-52
         self.area0 = self.hole_area(np.zeros_like(m.X))
         u = np.zeros((m.nnodes, 2))
+        if self.f_int is None:  # freed by an earlier fused run
+            self.f_int = np.zeros_like(u)
         # u of the previous step on every local node, and u - u_prev: friction's slip, only with friction.
         friction = self.contact.enabled and self.contact.friction > 0
         self.u_prev = u.copy() if friction else None
