@@ -1,6 +1,7 @@
 """The compiled kernels compute the same forces as the numpy form of the laws."""
 
 import numpy as np
+import pytest
 
 from pfdem.laws import cohesive as law
 from pfdem.laws.elasticity import (corotational_strain, cst_gradients, cst_internal_forces, cst_strain, lame,
@@ -323,3 +324,20 @@ def test_the_strain_energy_kernel_is_the_numpy_strain_energy():
         rot = np.array([[np.cos(2.5), -np.sin(2.5)], [np.sin(2.5), np.cos(2.5)]])
         turned = (X + u) @ rot.T - X
         assert np.isclose(kernels.strain_energy(turned, nodes, cells, grad, area, lam, mu, True), expected, rtol=1e-7)
+
+
+def test_the_compiled_cohesive_energy_is_the_numpy_stored_energy_of_the_owned_edges():
+    """kernels.cohesive_energy, which the history rows use, against laws.cohesive.stored_energy:
+    tension and compression, intact and damaged points, edges of another rank left out."""
+    rng = np.random.default_rng(11)
+    ne = 500
+    dn, ds = rng.normal(size=2 * ne) * 1e-8, rng.normal(size=2 * ne) * 1e-8
+    damage = np.where(rng.random(2 * ne) < 0.5, 0.0, rng.random(2 * ne))
+    stiffness = np.column_stack([rng.uniform(1e14, 1e16, ne), rng.uniform(1e14, 1e16, ne)])
+    length = rng.uniform(1e-4, 1e-3, ne)
+    owned = rng.random(ne) < 0.7
+    per_point = law.stored_energy(dn, ds, damage, np.repeat(stiffness[:, 0], 2), np.repeat(stiffness[:, 1], 2))
+    expected = (per_point * np.repeat(length / 2, 2)).reshape(-1, 2)[owned].sum()
+    got = kernels.cohesive_energy(dn, ds, damage, stiffness, length, owned)
+    assert expected > 0 and got == pytest.approx(expected, rel=1e-12)
+    assert kernels.cohesive_energy(dn, ds, damage, stiffness, length, np.zeros(ne, bool)) == 0.0

@@ -86,10 +86,24 @@ def shear_scalar(ds, damage, ks):
     return ks * ds * (1.0 - damage)
 
 
-# The same laws as numpy ufuncs over arrays.
-damage_after = vectorize([f"{F8}({', '.join([F8] * 9)})"], cache=True)(damage_scalar.py_func)
-normal_traction = vectorize([f"{F8}({F8}, {F8}, {F8})"], cache=True)(normal_scalar.py_func)
-shear_traction = vectorize([f"{F8}({F8}, {F8}, {F8})"], cache=True)(shear_scalar.py_func)
+# The same laws as numpy ufuncs over arrays: damage_after, normal_traction, shear_traction.
+# Each is built on first use (even from numba's cache a ufunc takes about 0.15 s to build, and
+# a run's time loop uses the compiled kernels instead).
+_UFUNCS = {"damage_after": (damage_scalar, 9), "normal_traction": (normal_scalar, 3),
+           "shear_traction": (shear_scalar, 3)}
+
+
+def __getattr__(name):
+    if name not in _UFUNCS:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    scalar, nargs = _UFUNCS[name]
+    ufunc = vectorize([f"{F8}({', '.join([F8] * nargs)})"], cache=True)(scalar.py_func)
+    globals()[name] = ufunc
+    return ufunc
+
+
+def _ufunc(name: str):
+    return globals()[name] if name in globals() else __getattr__(name)
 
 
 def update_damage(dn, ds, damage, kn, ks, tn0, ts0, gI, gII):
@@ -97,12 +111,12 @@ def update_damage(dn, ds, damage, kn, ks, tn0, ts0, gI, gII):
     # The compiled loop may evaluate the softening branch's divisions speculatively for
     # points below initiation; the flags that raises mean nothing.
     with np.errstate(divide="ignore", invalid="ignore"):
-        return damage_after(dn, ds, damage, kn, ks, tn0, ts0, gI, gII)
+        return _ufunc("damage_after")(dn, ds, damage, kn, ks, tn0, ts0, gI, gII)
 
 
 def tractions(dn, ds, damage, kn, ks):
     """t_n = K_n d_n (1 - D [d_n > 0]),  t_s = K_s d_s (1 - D)  (Pa)."""
-    return normal_traction(dn, damage, kn), shear_traction(ds, damage, ks)
+    return _ufunc("normal_traction")(dn, damage, kn), _ufunc("shear_traction")(ds, damage, ks)
 
 
 def stored_energy(dn, ds, damage, kn, ks):

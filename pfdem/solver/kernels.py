@@ -78,6 +78,21 @@ def strain_energy(u, cell_nodes, cells, grad, area, lam, mu, corotational):
     return total
 
 
+@njit(**FAST)
+def cohesive_energy(dn, ds, damage, stiffness, length, owned):
+    """Elastic energy held by the owned edges' springs: sum over their points of
+    (t_n d_n + t_s d_s) / 2 * w, w = L / 2 (:func:`pfdem.laws.cohesive.stored_energy`)."""
+    total = 0.0
+    for e in range(len(owned)):
+        if owned[e]:
+            kn, ks, w = stiffness[e, 0], stiffness[e, 1], 0.5 * length[e]
+            for k in range(2 * e, 2 * e + 2):
+                tn = normal_scalar(dn[k], damage[k], kn)
+                ts = shear_scalar(ds[k], damage[k], ks)
+                total += 0.5 * (tn * dn[k] + ts * ds[k]) * w
+    return total
+
+
 @njit(inline="always", **FAST)
 def _gradient(u, n0, n1, n2, g):
     """H = sum_i u_i (x) grad N_i of one cell with nodes n0, n1, n2 and (3, 2) gradients g."""

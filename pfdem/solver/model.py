@@ -357,8 +357,8 @@ class Model:
 
     def cohesive_energy(self) -> float:
         """Elastic energy held by the owned edges' springs, sum w (t_n d_n + t_s d_s)/2, J/m."""
-        e = law.stored_energy(self.dn, self.ds, self.damage, self.kn, self.ks) * self.weight
-        return float(e.reshape(-1, 2)[self.coh_owned].sum())
+        return float(kernels.cohesive_energy(self.dn, self.ds, self.damage, self.coh_stiffness, self.coh_length,
+                                             self.coh_owned))
 
     def edge_damage(self) -> np.ndarray:
         """Damage of each cohesive edge: the mean of its two integration points."""

@@ -130,6 +130,8 @@ class Simulation:
         self.dt_range = [self.dt, self.dt]  # smallest and largest step taken
         self.step_changes = 0
         kernels.warm_up()
+        if self.beta > 0 and self.model.ncoh:  # the damping's cohesive part uses the numpy laws
+            self.model.viscous_forces(np.zeros((self.model.nnodes, 2)), self.beta, np.zeros((self.model.nnodes, 2)))
         self._setup_gauges()
         raised = comm.allreduce(int(self.model.coh_raised[self.model.coh_owned].sum()) if self.model.ncoh else 0)
         self.raised_edges = raised
