@@ -20,7 +20,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.stats import norm
+from scipy.special import ndtri
 
 from pfdem.errors import MeshError
 from pfdem.microstructure.laguerre import power_diagram
@@ -65,7 +65,7 @@ def grain_counts(fractions, diameters, box_area: float) -> np.ndarray:
 def lognormal_diameters(n: int, mean: float, rng: np.random.Generator) -> np.ndarray:
     """A stratified lognormal sample of n diameters with exactly the given mean."""
     s = np.sqrt(np.log(1 + DIAMETER_CV**2))
-    z = np.exp(s * norm.ppf((np.arange(n) + 0.5) / n))
+    z = np.exp(s * ndtri((np.arange(n) + 0.5) / n))  # the standard normal quantiles
     rng.shuffle(z)
     return mean * z / z.mean()
 
