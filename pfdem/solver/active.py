@@ -56,6 +56,15 @@ def wake(test, cell_nodes, u, v, live, active, tested, nbr_ptr, nbr, edge_ptr, e
     return woke
 
 
+@njit(inline="always", **FAST)
+def _record(flag, x, grown, count, row):
+    """Set flag[x], and if it was not set, append x to row ``row`` of ``grown``."""
+    if not flag[x]:
+        flag[x] = True
+        grown[row, count[row]] = x
+        count[row] += 1
+
+
 @njit(**FAST)
 def mark_live(c, live, active, tested, nbr_ptr, nbr, edge_ptr, edge_of, edge_on, intrinsic, is_ghost, grown, count):
     """Cell c is live: it and (intrinsic) its neighbours become active, its edges act, and the
@@ -63,27 +72,18 @@ def mark_live(c, live, active, tested, nbr_ptr, nbr, edge_ptr, edge_of, edge_on,
     made active, cells to test, edges made to act; ``count`` how many of each), each cell
     and edge at most once over the run."""
     live[c] = True
-    if not active[c]:
-        active[c] = True
-        grown[0, count[0]] = c
-        count[0] += 1
+    _record(active, c, grown, count, 0)
     for j in range(edge_ptr[c], edge_ptr[c + 1]):
-        e = edge_of[j]
-        if not edge_on[e]:
-            edge_on[e] = True
-            grown[2, count[2]] = e
-            count[2] += 1
+        _record(edge_on, edge_of[j], grown, count, 2)
     for j in range(nbr_ptr[c], nbr_ptr[c + 1]):
         d = nbr[j]
-        if intrinsic and not active[d]:
-            active[d] = True
-            grown[0, count[0]] = d
-            count[0] += 1
-        if not live[d] and not tested[d]:
-            tested[d] = True
-            if not is_ghost[d]:  # ghosts are tested until live anyway
-                grown[1, count[1]] = d
-                count[1] += 1
+        if intrinsic:
+            _record(active, d, grown, count, 0)
+        if not live[d]:
+            if is_ghost[d]:  # ghosts are tested until live anyway: not listed
+                tested[d] = True
+            else:
+                _record(tested, d, grown, count, 1)
 
 
 @njit(**FAST)
@@ -114,20 +114,22 @@ def waiting_cells(tested, live, is_ghost):
     return out[:k], nlive
 
 
+@njit(inline="always", **FAST)
+def _keep_not_live(cells, live, out, k):
+    """Append the cells not yet live to out[k:]; returns the new length."""
+    for c in cells:
+        if not live[c]:
+            out[k] = c
+            k += 1
+    return k
+
+
 @njit(**FAST)
 def still_waiting(test, added, live):
     """The cells of ``test`` and then of ``added`` not yet live."""
     out = np.empty(len(test) + len(added), np.int64)
-    k = 0
-    for c in test:
-        if not live[c]:
-            out[k] = c
-            k += 1
-    for c in added:
-        if not live[c]:
-            out[k] = c
-            k += 1
-    return out[:k]
+    k = _keep_not_live(test, live, out, 0)
+    return out[:_keep_not_live(added, live, out, k)]
 
 
 class ActiveSet:

@@ -39,6 +39,7 @@ from mpi4py import MPI
 
 from pfdem import fracture
 from pfdem.errors import InstabilityError, PfdemError
+from pfdem.laws import cohesive as law
 from pfdem.laws.elasticity import von_mises
 from pfdem.laws.loads import make_load
 from pfdem.mesh.topology import GRAIN_BOUNDARY, INTRAGRANULAR, point_in_triangles
@@ -130,8 +131,8 @@ class Simulation:
         self.dt_range = [self.dt, self.dt]  # smallest and largest step taken
         self.step_changes = 0
         kernels.warm_up()
-        if self.beta > 0 and self.model.ncoh:  # the damping's cohesive part uses the numpy laws
-            self.model.viscous_forces(np.zeros((self.model.nnodes, 2)), self.beta, np.zeros((self.model.nnodes, 2)))
+        if self.beta > 0 and self.model.ncoh:  # the damping's cohesive part uses the numpy laws' ufuncs
+            law.tractions(*np.zeros((3, 1)), *np.ones((2, 1)))
         self._setup_gauges()
         raised = comm.allreduce(int(self.model.coh_raised[self.model.coh_owned].sum()) if self.model.ncoh else 0)
         self.raised_edges = raised
