@@ -200,3 +200,27 @@ def test_extending_the_candidate_list_with_new_faces_gives_the_forces_of_full_re
     for name in ("energy.csv", "gauges.csv"):
         assert (a / name).read_bytes() == (b / name).read_bytes()
     assert np.array_equal(ca.model.damage, cb.model.damage)
+
+
+@pytest.mark.parametrize("friction", [0.0, 0.6])
+def test_skipping_pairs_known_to_be_apart_changes_nothing(tmp_path, monkeypatch, friction):
+    """A candidate pair found apart by a gap g is not evaluated again while its two cells,
+    together, may have moved less than g since: it could not touch. On a ring breaking up
+    many evaluations are skipped, and the run is the same to the last bit as one that
+    evaluates every candidate pair every step."""
+    from pfdem.mesh import build_mesh
+    from pfdem.scene import load_scene
+    from pfdem.solver.contact import Contact
+
+    scene = load_scene("paper-baseline", ["t_end=4e-6", "output.every=1e-6", "geometry.h_outer=1.2e-3",
+                                          f"contact.friction={friction}"])
+    runs = twin_runs(tmp_path, build_mesh(scene), scene,
+                     lambda skip: monkeypatch.setattr(Contact, "skip_apart", skip))
+    (a, sa), (b, sb) = runs[True], runs[False]
+    ca, cb = sa.contact, sb.contact
+    assert cb.skipped == 0 and ca.evaluated + ca.skipped == cb.evaluated
+    assert ca.skipped > 0.1 * cb.evaluated  # many evaluations are skipped (14 % here)
+    for name in ("energy.csv", "gauges.csv", "load.csv", "fields.h5"):
+        assert (a / name).read_bytes() == (b / name).read_bytes(), name
+    assert np.array_equal(sa.u, sb.u) and np.array_equal(sa.v, sb.v)
+    assert np.array_equal(ca.model.damage, cb.model.damage)

@@ -260,3 +260,28 @@ def test_the_separating_axis_test_rejects_exactly_the_pairs_without_overlap():
         else:
             assert area > 1e-12
     assert rejected > 100
+
+
+def test_the_separating_gap_is_a_lower_bound_on_the_distance_between_the_triangles():
+    """contact.separating_gap is >= 0 exactly when contact.separated says so, and then at most
+    the distance between the two triangles (the margin by which a skipped pair stays apart)."""
+    from shapely.geometry import Polygon
+
+    from pfdem.laws.contact import separated, separating_gap
+
+    rng = np.random.default_rng(5)
+    a, b = np.arange(3), np.arange(3, 6)
+    apart = 0
+    for k in range(400):
+        x = rng.random((6, 2))
+        x[3:] += rng.normal(scale=0.5, size=2)  # some pairs far apart, some overlapping
+        for tri in (x[:3], x[3:]):
+            if np.cross(tri[1] - tri[0], tri[2] - tri[0]) < 0:
+                tri[[1, 2]] = tri[[2, 1]]
+        gap = separating_gap(x, a, b)
+        assert (gap >= 0.0) == separated(x, a, b)
+        if gap >= 0.0:
+            apart += 1
+            assert gap <= Polygon(x[:3]).distance(Polygon(x[3:])) * (1 + 1e-12) + 1e-15
+            assert gap > 0.0 or Polygon(x[:3]).distance(Polygon(x[3:])) < 1e-12
+    assert apart > 100

@@ -33,6 +33,8 @@ step. The energy dissipated over the step is F s dt >= 0.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit
 
@@ -71,10 +73,15 @@ def clip(ax, ay, bx, by, c0x, c0y, c1x, c1y, c2x, c2y, second):
 
 
 @njit(cache=True, inline="always")
-def separated(x, cn_a, cn_b):
-    """Whether a side of one ccw triangle has the whole other triangle on or outside its line
-    (cross(q - p, v - p) <= 0 for its three vertices v): then the overlap has no area, and
-    the clipping need not run (the separating-axis test on the six side normals)."""
+def separating_gap(x, cn_a, cn_b):
+    """The separating-axis test on the six side normals of two ccw triangles, with its margin.
+
+    A side p->q of one triangle separates when the whole other triangle lies on or outside
+    its line: cross(q - p, v - p) <= 0 for its three vertices v. The first such side found
+    gives the gap g = min_v -cross(q - p, v - p) / |q - p| >= 0, the distance from that line
+    to the other triangle, and so a lower bound on the distance between the two (the first
+    triangle lies inside its own side's line). Returns -1 when no side separates: then the
+    triangles overlap with a positive area, or touch."""
     for side in range(2):
         me = cn_a if side == 0 else cn_b
         other = cn_b if side == 0 else cn_a
@@ -82,14 +89,24 @@ def separated(x, cn_a, cn_b):
             p, q = me[k], me[(k + 1) % 3]
             ex, ey = x[q, 0] - x[p, 0], x[q, 1] - x[p, 1]
             outside = True
+            least = math.inf
             for j in range(3):
                 v = other[j]
-                if ex * (x[v, 1] - x[p, 1]) - ey * (x[v, 0] - x[p, 0]) > 0.0:
+                cross = ex * (x[v, 1] - x[p, 1]) - ey * (x[v, 0] - x[p, 0])
+                if cross > 0.0:
                     outside = False
                     break
+                least = min(least, -cross)
             if outside:
-                return True
-    return False
+                return least / math.sqrt(ex * ex + ey * ey)
+    return -1.0
+
+
+@njit(cache=True, inline="always")
+def separated(x, cn_a, cn_b):
+    """Whether a side of one ccw triangle has the whole other triangle on or outside its line
+    (:func:`separating_gap` >= 0): then the overlap has no area, and the clipping need not run."""
+    return separating_gap(x, cn_a, cn_b) >= 0.0
 
 
 @njit(cache=True)

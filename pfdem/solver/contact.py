@@ -24,7 +24,9 @@ of several bodies searches from the start). Then, each step:
 2. the candidate list of cell pairs is rebuilt (:mod:`pfdem.solver.search`, a node of
    one cell in the other's box grown by the margin) when the masks changed or a node of
    the layer moved more than half the search margin since the last build;
-3. the compiled kernel evaluates every candidate pair.
+3. the compiled kernel evaluates every candidate pair, except those it has found apart
+   by more than their cells have moved since (each cell's largest move since the build
+   is a by-product of step 2's staleness check; see :func:`kernels.contact_forces`).
 
 Parallel: a pair is kept by the ranks that hold both its cells and own one of them;
 it is evaluated identically there and each rank applies only the forces on its own
@@ -94,6 +96,9 @@ class Contact:
 
     #: New faces extend the candidate list (False: they trigger a full rebuild, as the tests compare).
     extend_on_new_faces = True
+    #: Pairs found apart are skipped until their cells may have closed the gap (False: every
+    #: candidate is evaluated every step, as the tests compare).
+    skip_apart = True
 
     def __init__(self, scene, model, part, comm):
         c = scene.contact
@@ -112,6 +117,8 @@ class Contact:
         self.potential = 0.0
         self.npairs = 0
         self.unmirrored = 0  # acting pairs whose reaction the other owner cannot apply
+        self.evaluated = 0  # candidate pairs the kernel tested, over the run
+        self.skipped = 0  # candidate pairs it skipped as apart
         if not self.enabled:
             return
         m = model
@@ -136,6 +143,10 @@ class Contact:
         self.mass = np.repeat(m.rho * m.area / 3, 3)  # every local node, ghosts included
         lengths = np.linalg.norm(np.diff(part.cell_xy[:, [0, 1, 2, 0]], axis=1), axis=2)
         self.margin = c.search_margin * float(lengths.min()) if ncell else 0.0
+        # Rounding allowance of a pair's clearance: the positions' and moves' rounding errors are
+        # below 1e-15 of the specimen's size, this is 1e-6 of the margin.
+        self.slack = 1e-6 * self.margin
+        self.moved = np.zeros(ncell)  # each layer cell's largest move since the last build
         self._setup_parallel(part, comm)
         self.u_built = None
         self.layer = None  # the surface layer of the last build (sorted local cells)
@@ -230,7 +241,7 @@ class Contact:
         if self.layer is None:
             self._rebuild(u)
             return
-        move = search.largest_move(u, self.u_built, self.contact_nodes)
+        move = search.largest_move(u, self.u_built, self.contact_nodes, self.moved)
         if move > 0.5 * self.margin:
             self._rebuild(u)
         elif any(len(c) for c in self.new_faces):
@@ -274,8 +285,9 @@ class Contact:
         kappa = self.factor * np.minimum(self.cell_E[a], self.cell_E[c]) / (m.area[a] + m.area[c])
         # Each pair is decided on its own, so it only needs both owners to hold both cells.
         trusted = (((self.holders[a] >> self.owner[c]) & 1) & ((self.holders[c] >> self.owner[a]) & 1)).astype(bool)
+        # Clearance -inf: evaluated at the next step (see kernels.contact_forces).
         return {"pair_a": a, "pair_b": c, "counted": self.part.owned[a], "pair_bond": bond, "pair_kappa": kappa,
-                "trusted": trusted}
+                "trusted": trusted, "clearance": np.full(len(a), -np.inf)}
 
     def _rebuild(self, u) -> None:
         start = time.perf_counter()
@@ -289,6 +301,7 @@ class Contact:
         self.layer = layer
         self.contact_nodes = nodes
         self.u_built = u[nodes]
+        self.moved[layer] = 0.0  # the moves count from this build
         self.new_faces = []
         self.rebuilds += 1
         self._counted_pairs(start)
@@ -328,6 +341,7 @@ class Contact:
             new_layer_nodes = m.cell_nodes[added].ravel()
             self.contact_nodes = np.concatenate([self.contact_nodes, new_layer_nodes])
             self.u_built = np.concatenate([self.u_built, u[new_layer_nodes]])
+            self.moved[added] = 0.0  # their moves count from now (the others' reference stays)
         self.additions += 1
         self._counted_pairs(start)
 
@@ -342,10 +356,15 @@ class Contact:
         """Add the contact forces at u to f (du: the last step's displacement of every local
         node, for friction); keep the penalty energy; return the friction dissipation."""
         m = self.model
-        potential, dissipated, unmirrored = kernels.contact_forces(
+        if not self.skip_apart:
+            self.clearance.fill(-np.inf)
+        potential, dissipated, unmirrored, skipped = kernels.contact_forces(
             u, m.X, du, self.pair_a, self.pair_b, self.pair_bond, self.bond_active, self.pair_kappa, m.cell_nodes,
-            m.is_advanced, self.counted, self.trusted, self.mass, self.friction, dt, f)
+            m.is_advanced, self.counted, self.trusted, self.mass, self.friction, dt, self.moved, self.clearance,
+            self.slack, f)
         self.unmirrored += unmirrored  # checked collectively by the stepper
+        self.evaluated += len(self.pair_a) - skipped
+        self.skipped += skipped
         self.potential = potential
         return dissipated
 

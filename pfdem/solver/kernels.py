@@ -19,7 +19,7 @@ import numpy as np
 from numba import njit
 
 from pfdem.laws.cohesive import damage_from_ratio, initiation_ratio, normal_scalar, shear_scalar
-from pfdem.laws.contact import barycentric, friction_force, overlap, separated
+from pfdem.laws.contact import barycentric, friction_force, overlap, separating_gap
 
 
 #: Compiled as numpy does (no ZeroDivisionError checks): every division in these kernels is by
@@ -299,19 +299,32 @@ def cohesive_forces(u, active, node_a, node_b, normal, tangent, length, current_
 
 @njit(**FAST)
 def contact_forces(u, X, du, pair_a, pair_b, pair_bond, bond_active, pair_kappa, cell_nodes, advanced, counted,
-                   trusted, mass, mu, dt, f):
+                   trusted, mass, mu, dt, moved, clearance, slack, f):
     """Overlap-area penalty contact between triangles (the equations of
     :mod:`pfdem.laws.contact`): each candidate pair of cells not joined by a cohesive edge
     still in the cohesive kernel (``pair_bond``) has the energy W = kappa A^2 / 2 of its
     overlap area A, and its nodes get the exact gradient f_i = -kappa A dA/dx_i (the six
     forces sum to zero with zero moment about any point, to round-off). Friction opposes
     the two triangles' relative slip at the overlap's centroid, along the tangent of the
-    normal force. Forces go to advanced nodes only. Returns the penalty energy and the
-    friction dissipation of the counted pairs, and how many overlapping pairs are not
-    ``trusted`` (their other owner does not hold both cells: a partition error)."""
+    normal force. Forces go to advanced nodes only.
+
+    Pairs known to be apart are skipped. ``moved[c]`` is how far cell c's nodes have moved
+    at most since a fixed reference (the candidate list's build). A pair found apart by a
+    gap g (a lower bound on the distance between its triangles: the boxes' gap, or the
+    separating side's, :func:`pfdem.laws.contact.separating_gap`) while its cells had moved
+    r = moved[a] + moved[b] keeps ``clearance[q] = g - r - slack``. Later, a node has moved at
+    most moved[c] + its moved at the check from where it was then, so while
+    moved[a] + moved[b] < clearance[q] the triangles are still more than ``slack`` apart: the
+    pair would be rejected again, and it is not evaluated (the results are the same to the
+    last bit). ``slack`` covers the rounding of the positions and the moves.
+
+    Returns the penalty energy and the friction dissipation of the counted pairs, how many
+    overlapping pairs are not ``trusted`` (their other owner does not hold both cells: a
+    partition error), and how many pairs were skipped as apart."""
     potential = 0.0
     dissipated = 0.0
     untrusted = 0
+    skipped = 0
     x = np.empty((6, 2))
     grad = np.empty((6, 2))
     cen = np.zeros(2)
@@ -324,18 +337,26 @@ def contact_forces(u, X, du, pair_a, pair_b, pair_bond, bond_active, pair_kappa,
         if pair_bond[q] >= 0 and bond_active[pair_bond[q]]:
             continue
         ca, cb = pair_a[q], pair_b[q]
+        reach = moved[ca] + moved[cb]
+        if reach < clearance[q]:
+            skipped += 1
+            continue
         for i in range(3):
             nodes[i] = cell_nodes[ca, i]
             nodes[3 + i] = cell_nodes[cb, i]
         for i in range(6):
             x[i, 0] = X[nodes[i], 0] + u[nodes[i], 0]
             x[i, 1] = X[nodes[i], 1] + u[nodes[i], 1]
-        if (max(x[0, 0], x[1, 0], x[2, 0]) <= min(x[3, 0], x[4, 0], x[5, 0])
-                or max(x[3, 0], x[4, 0], x[5, 0]) <= min(x[0, 0], x[1, 0], x[2, 0])
-                or max(x[0, 1], x[1, 1], x[2, 1]) <= min(x[3, 1], x[4, 1], x[5, 1])
-                or max(x[3, 1], x[4, 1], x[5, 1]) <= min(x[0, 1], x[1, 1], x[2, 1])):
+        ax0, ax1 = min(x[0, 0], x[1, 0], x[2, 0]), max(x[0, 0], x[1, 0], x[2, 0])
+        ay0, ay1 = min(x[0, 1], x[1, 1], x[2, 1]), max(x[0, 1], x[1, 1], x[2, 1])
+        bx0, bx1 = min(x[3, 0], x[4, 0], x[5, 0]), max(x[3, 0], x[4, 0], x[5, 0])
+        by0, by1 = min(x[3, 1], x[4, 1], x[5, 1]), max(x[3, 1], x[4, 1], x[5, 1])
+        if ax1 <= bx0 or bx1 <= ax0 or ay1 <= by0 or by1 <= ay0:
+            clearance[q] = max(bx0 - ax1, ax0 - bx1, by0 - ay1, ay0 - by1) - reach - slack
             continue
-        if separated(x, local_a, local_b):
+        gap = separating_gap(x, local_a, local_b)
+        if gap >= 0.0:
+            clearance[q] = gap - reach - slack
             continue
         area = overlap(x, local_a, local_b, grad, cen)
         if area <= 0.0:
@@ -378,7 +399,7 @@ def contact_forces(u, X, du, pair_a, pair_b, pair_bond, bond_active, pair_kappa,
                 f[nodes[i], 1] += fy[i]
         if counted[q]:
             potential += 0.5 * kappa * area * area
-    return potential, dissipated, untrusted
+    return potential, dissipated, untrusted, skipped
 
 
 def warm_up() -> None:
@@ -392,7 +413,8 @@ def warm_up() -> None:
     bulk_forces(u, nodes, np.arange(2), grad, one, one, one, False, f)
     none = np.zeros(0, np.int64)
     contact_forces(u, np.arange(12.0).reshape(6, 2), u, none, none, none, np.ones(0, np.bool_), np.ones(0), nodes,
-                   np.ones(6, np.bool_), np.ones(0, np.bool_), np.ones(0, np.bool_), np.ones(6), 0.5, 1.0, f)
+                   np.ones(6, np.bool_), np.ones(0, np.bool_), np.ones(0, np.bool_), np.ones(6), 0.5, 1.0,
+                   np.zeros(2), np.zeros(0), 0.0, f)
 
 
 @njit(**FAST)

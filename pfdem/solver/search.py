@@ -125,13 +125,19 @@ def positions(X, u, cell_nodes, cells):
 
 
 @njit(cache=True)
-def largest_move(u, u_built, nodes):
-    """max |u[nodes[k]] - u_built[k]|: how far any of the nodes moved since the last build."""
+def largest_move(u, u_built, nodes, moved):
+    """max |u[nodes[k]] - u_built[k]|: how far any of the nodes moved since the last build.
+    ``nodes`` holds the three nodes of each cell in turn (node 3c + i of cell c, a mesh with a
+    node per cell corner); each cell's own largest move is left in ``moved[c]``."""
     worst = 0.0
-    for k in range(len(nodes)):
-        i = nodes[k]
-        dx, dy = u[i, 0] - u_built[k, 0], u[i, 1] - u_built[k, 1]
-        worst = max(worst, dx * dx + dy * dy)
+    for j in range(len(nodes) // 3):
+        most = 0.0
+        for k in range(3 * j, 3 * j + 3):
+            i = nodes[k]
+            dx, dy = u[i, 0] - u_built[k, 0], u[i, 1] - u_built[k, 1]
+            most = max(most, dx * dx + dy * dy)
+        moved[nodes[3 * j] // 3] = np.sqrt(most)
+        worst = max(worst, most)
     return np.sqrt(worst)
 
 

@@ -602,14 +602,16 @@ class Simulation:
         return self.comm.allreduce(x, op=op) if self.comm.size > 1 else x
 
     def contact_summary(self) -> dict:
-        """Contact figures (collective): released edges, candidate pairs, searches and their time."""
+        """Contact figures (collective): released edges, candidate pairs, searches and their time,
+        and the pair evaluations: made, and skipped as apart (summed over the steps)."""
         c, m = self.contact, self.model
         released = int(m.coh_owned.sum() - m.coh_owned[m.coh_active].sum()) if m.ncoh else 0
         red = self._reduce
         return {"model": self.scene.contact.model if c.enabled else "none",
                 "released_edges": red(released), "max_candidate_pairs": red(c.max_pairs),
                 "rebuilds": red(c.rebuilds, MPI.MAX), "additions": red(c.additions, MPI.MAX),
-                "search_time_s": red(c.search_time, MPI.MAX)}
+                "search_time_s": red(c.search_time, MPI.MAX), "pair_evaluations": red(c.evaluated),
+                "pairs_skipped_apart": red(c.skipped)}
 
     def fracture_summary(self) -> dict:
         m = self.model
