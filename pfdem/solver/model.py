@@ -144,9 +144,11 @@ class Model:
         both_local = found.all(1)
         edges = inner[both_local]
         ca, cb = cells[both_local, 0], cells[both_local, 1]
-        # Serial-id order: every node then sums its forces in the same order on any number of
-        # ranks, so that results agree to the last bit (fracture amplifies any round-off).
-        order = np.argsort(part.edge_id[edges], kind="stable")
+        # Stored in the order of their first cell (then of their serial id), the order the edge
+        # pass walks them in: every per-edge array is then read front to back while the nodes
+        # are visited nearly in memory order. The sums at the nodes do not depend on it: each
+        # node takes its points in serial-edge-id order (cohesive_slots), on any number of ranks.
+        order = np.lexsort((part.edge_id[edges], np.minimum(ca, cb)))
         edges, ca, cb = edges[order], ca[order], cb[order]
         self.coh_owned = part.edge_owned[edges]
         self.coh_kind = part.edge_kind[edges]
@@ -195,9 +197,9 @@ class Model:
         self.events = np.zeros((2, self.ncoh), np.int64)  # edges that became full / can leave, per call
         self.couple = np.zeros((self.ncoh, 2))  # the frame's couple +Q n / 2 (see kernels.cohesive_forces)
         self.slot, self.side = cohesive_slots(self.nodeA, self.nodeB, self.coh_id, self.nnodes)
-        #: Edges still in the cohesive kernel; released edges (see release_edges) leave it. Kept in
-        #: the order of their first cell, so that the edge pass walks the nodes nearly in memory order.
-        self.coh_active = np.argsort(self.coh_cells.min(1), kind="stable").astype(np.int64)
+        #: Edges still in the cohesive kernel, in storage order (their first cell's); released
+        #: edges (see release_edges) leave it.
+        self.coh_active = np.arange(self.ncoh, dtype=np.int64)
         #: Each edge's position in that order while it is in the kernel, -1 once released.
         self.edge_rank = np.empty(self.ncoh, np.int32)
         self.edge_rank[self.coh_active] = np.arange(self.ncoh)
