@@ -202,25 +202,68 @@ def test_extending_the_candidate_list_with_new_faces_gives_the_forces_of_full_re
     assert np.array_equal(ca.model.damage, cb.model.damage)
 
 
-@pytest.mark.parametrize("friction", [0.0, 0.6])
-def test_skipping_pairs_known_to_be_apart_changes_nothing(tmp_path, monkeypatch, friction):
+@pytest.mark.parametrize("friction, t_end", [(0.0, 4e-6), (0.6, 4e-6), (0.0, 1.2e-6)])
+def test_skipping_pairs_known_to_be_apart_changes_nothing(tmp_path, monkeypatch, friction, t_end):
     """A candidate pair found apart by a gap g is not evaluated again while its two cells,
-    together, may have moved less than g since: it could not touch. On a ring breaking up
-    many evaluations are skipped, and the run is the same to the last bit as one that
-    evaluates every candidate pair every step."""
+    together, may have moved less than g since: it could not touch; nor while neither has
+    moved at all since it was found apart (the outer boundary's cells, touching at their
+    corners, before the wave reaches them: at 1.2 us). On a ring breaking up many
+    evaluations are skipped, and the run is the same to the last bit as one that evaluates
+    every candidate pair every step."""
     from pfdem.mesh import build_mesh
     from pfdem.scene import load_scene
     from pfdem.solver.contact import Contact
 
-    scene = load_scene("paper-baseline", ["t_end=4e-6", "output.every=1e-6", "geometry.h_outer=1.2e-3",
+    scene = load_scene("paper-baseline", [f"t_end={t_end}", "output.every=0.4e-6", "geometry.h_outer=1.2e-3",
                                           f"contact.friction={friction}"])
     runs = twin_runs(tmp_path, build_mesh(scene), scene,
                      lambda skip: monkeypatch.setattr(Contact, "skip_apart", skip))
     (a, sa), (b, sb) = runs[True], runs[False]
     ca, cb = sa.contact, sb.contact
     assert cb.skipped == 0 and ca.evaluated + ca.skipped == cb.evaluated
-    assert ca.skipped > 0.1 * cb.evaluated  # many evaluations are skipped (14 % here)
+    assert ca.skipped > (0.1 if t_end > 2e-6 else 0.02) * cb.evaluated  # many evaluations are skipped
     for name in ("energy.csv", "gauges.csv", "load.csv", "fields.h5"):
         assert (a / name).read_bytes() == (b / name).read_bytes(), name
     assert np.array_equal(sa.u, sb.u) and np.array_equal(sa.v, sb.v)
     assert np.array_equal(ca.model.damage, cb.model.damage)
+
+
+def test_a_pair_waits_while_its_gap_or_its_rest_lasts_and_is_tested_again_after():
+    """The kernel's skipping, pair by pair: two triangles apart wait while their cells have moved
+    less than the gap together since; two touching along a line wait only while neither
+    moves at all; any move, however small, has them tested again."""
+    from pfdem.solver import kernels
+
+    def triangles(dx):  # two cells, nodes 3c + i; the second shifted by dx along x
+        xy = np.array([[0, 0], [1, 0], [0, 1], [1 + dx, 0], [1 + dx, 1], [dx, 1]], float) * 1e-3
+        return xy
+
+    def step(X, u, u_built, clearance):
+        moved = np.zeros(2)
+        search.largest_move(u, u_built, np.arange(6), moved)
+        f = np.zeros((6, 2))
+        none = np.full(1, -1)
+        out = kernels.contact_forces(u, X, np.zeros((6, 2)), np.array([0]), np.array([1]), none, np.ones(1, bool),
+                                     np.ones(1), np.arange(6).reshape(2, 3), np.ones(6, bool), np.ones(1, bool),
+                                     np.ones(1, bool), np.ones(6), 0.0, 1.0, moved, clearance, 1e-12, f)
+        return out[3]  # skipped
+
+    # Hypotenuses parallel, 1 um apart along x (0.71 um across): rejected with that gap, then
+    # skipped until the two cells together have moved that far.
+    X, built = triangles(1e-3), np.zeros((6, 2))
+    clearance = np.full(1, -np.inf)
+    assert step(X, built, built, clearance) == 0
+    assert clearance[0] == pytest.approx(1e-6 / np.sqrt(2) - 1e-12, rel=1e-9)  # less the slack
+    u = built.copy()
+    u[3:, 0] = -0.3e-6  # towards the first
+    assert step(X, u, built, clearance) == 1
+    u[:3, 0] = 0.45e-6
+    assert step(X, u, built, clearance) == 0  # 0.75 um of moves: tested again (still apart)
+    # Sharing the hypotenuse's line, touching at rest: rejected, then skipped while at rest.
+    X = triangles(0.0)
+    clearance = np.full(1, -np.inf)
+    assert step(X, built, built, clearance) == 0 and clearance[0] == 0.0
+    assert step(X, built, built, clearance) == 1
+    u = built.copy()
+    u[4, 1] = 1e-200  # any change of a node's u
+    assert step(X, u, built, clearance) == 0

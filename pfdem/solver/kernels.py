@@ -297,6 +297,15 @@ def cohesive_forces(u, active, node_a, node_b, normal, tangent, length, current_
     return dissipated, became_full, released
 
 
+@njit(inline="always", **FAST)
+def _clearance(gap, reach, slack):
+    """The clearance of a pair found apart by ``gap`` when its cells had moved ``reach``:
+    g - r - slack, the moves the two cells may add before they can touch; raised to 0 when they
+    had not moved at all (r = 0), so that the pair waits while they still have not."""
+    c = gap - reach - slack
+    return max(c, 0.0) if reach == 0.0 else c
+
+
 @njit(**FAST)
 def contact_forces(u, X, du, pair_a, pair_b, pair_bond, bond_active, pair_kappa, cell_nodes, advanced, counted,
                    trusted, mass, mu, dt, moved, clearance, slack, f):
@@ -316,7 +325,10 @@ def contact_forces(u, X, du, pair_a, pair_b, pair_bond, bond_active, pair_kappa,
     most moved[c] + its moved at the check from where it was then, so while
     moved[a] + moved[b] < clearance[q] the triangles are still more than ``slack`` apart: the
     pair would be rejected again, and it is not evaluated (the results are the same to the
-    last bit). ``slack`` covers the rounding of the positions and the moves.
+    last bit). ``slack`` covers the rounding of the positions and the moves. A pair rejected
+    while neither cell had moved (r = 0: cells at rest, or touching at a shared corner) keeps
+    a clearance of at least 0, and is skipped while they still have not moved: its nodes
+    are where they were, and the test would give the same answer (:func:`_clearance`).
 
     Returns the penalty energy and the friction dissipation of the counted pairs, how many
     overlapping pairs are not ``trusted`` (their other owner does not hold both cells: a
@@ -338,7 +350,7 @@ def contact_forces(u, X, du, pair_a, pair_b, pair_bond, bond_active, pair_kappa,
             continue
         ca, cb = pair_a[q], pair_b[q]
         reach = moved[ca] + moved[cb]
-        if reach < clearance[q]:
+        if reach < clearance[q] or (reach == 0.0 and clearance[q] == 0.0):
             skipped += 1
             continue
         for i in range(3):
@@ -352,14 +364,15 @@ def contact_forces(u, X, du, pair_a, pair_b, pair_bond, bond_active, pair_kappa,
         bx0, bx1 = min(x[3, 0], x[4, 0], x[5, 0]), max(x[3, 0], x[4, 0], x[5, 0])
         by0, by1 = min(x[3, 1], x[4, 1], x[5, 1]), max(x[3, 1], x[4, 1], x[5, 1])
         if ax1 <= bx0 or bx1 <= ax0 or ay1 <= by0 or by1 <= ay0:
-            clearance[q] = max(bx0 - ax1, ax0 - bx1, by0 - ay1, ay0 - by1) - reach - slack
+            clearance[q] = _clearance(max(bx0 - ax1, ax0 - bx1, by0 - ay1, ay0 - by1), reach, slack)
             continue
         gap = separating_gap(x, local_a, local_b)
         if gap >= 0.0:
-            clearance[q] = gap - reach - slack
+            clearance[q] = _clearance(gap, reach, slack)
             continue
         area = overlap(x, local_a, local_b, grad, cen)
         if area <= 0.0:
+            clearance[q] = _clearance(0.0, reach, slack)
             continue
         if not trusted[q]:
             untrusted += 1

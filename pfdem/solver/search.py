@@ -128,16 +128,20 @@ def positions(X, u, cell_nodes, cells):
 def largest_move(u, u_built, nodes, moved):
     """max |u[nodes[k]] - u_built[k]|: how far any of the nodes moved since the last build.
     ``nodes`` holds the three nodes of each cell in turn (node 3c + i of cell c, a mesh with a
-    node per cell corner); each cell's own largest move is left in ``moved[c]``."""
+    node per cell corner); each cell's own largest move is left in ``moved[c]``, which is 0
+    only if none of its nodes' u changed at all (a move too small to square is raised to
+    1e-150 there)."""
     worst = 0.0
     for j in range(len(nodes) // 3):
         most = 0.0
+        changed = False
         for k in range(3 * j, 3 * j + 3):
             i = nodes[k]
             dx, dy = u[i, 0] - u_built[k, 0], u[i, 1] - u_built[k, 1]
             most = max(most, dx * dx + dy * dy)
-        moved[nodes[3 * j] // 3] = np.sqrt(most)
+            changed = changed or dx != 0.0 or dy != 0.0
         worst = max(worst, most)
+        moved[nodes[3 * j] // 3] = np.sqrt(max(most, 1e-300)) if changed else 0.0
     return np.sqrt(worst)
 
 
