@@ -341,3 +341,27 @@ def test_the_compiled_cohesive_energy_is_the_numpy_stored_energy_of_the_owned_ed
     got = kernels.cohesive_energy(dn, ds, damage, stiffness, length, owned)
     assert expected > 0 and got == pytest.approx(expected, rel=1e-12)
     assert kernels.cohesive_energy(dn, ds, damage, stiffness, length, np.zeros(ne, bool)) == 0.0
+
+
+def test_splice_inserts_as_numpy_insert_does():
+    """kernels.splice (the candidate list's growth) is np.insert for sorted positions: repeated
+    positions keep their values' order, and a position at the end appends."""
+    rng = np.random.default_rng(3)
+    for dtype in (np.int64, np.float64, np.bool_, np.int32):
+        for n, m in ((0, 3), (5, 0), (40, 7), (40, 40)):
+            a = rng.integers(0, 9, n).astype(dtype)
+            pos = np.sort(rng.integers(0, n + 1, m))
+            values = rng.integers(0, 9, m).astype(dtype)
+            out = kernels.splice(a, pos, values)
+            assert out.dtype == a.dtype and np.array_equal(out, np.insert(a, pos, values))
+
+
+def test_merge_sorted_is_the_sorted_union_with_the_new_entries_first_on_ties():
+    rng = np.random.default_rng(4)
+    for n, m in ((0, 4), (6, 0), (100, 5), (30, 30)):
+        a_key = np.sort(rng.integers(0, 50, n)).astype(np.int32)
+        b_key = np.sort(rng.integers(0, 50, m)).astype(np.int32)
+        a, b = rng.integers(0, 10**6, n), rng.integers(0, 10**6, m)
+        out, key = kernels.merge_sorted(a, a_key, b, b_key)
+        order = np.lexsort((np.r_[np.ones(n), np.zeros(m)], np.r_[a_key, b_key]))  # by key, b first
+        assert np.array_equal(key, np.r_[a_key, b_key][order]) and np.array_equal(out, np.r_[a, b][order])

@@ -148,6 +148,7 @@ class Contact:
         self.slack = 1e-6 * self.margin
         self.moved = np.zeros(ncell)  # each layer cell's largest move since the last build
         self._setup_parallel(part, comm)
+        self.id_span = int(part.cell_id.max(initial=0)) + 1  # pair keys: id_a * span + id_b
         self.u_built = None
         self.layer = None  # the surface layer of the last build (sorted local cells)
         self.new_faces = []  # cells whose free-edge mask changed since the last search
@@ -271,7 +272,7 @@ class Contact:
         a, b = np.where(swap, b, a), np.where(swap, a, b)
         keep = part.owned[a] | part.owned[b]
         a, b = a[keep], b[keep]
-        key = part.cell_id[a].astype(np.int64) * (int(part.cell_id.max(initial=0)) + 1) + part.cell_id[b]
+        key = part.cell_id[a].astype(np.int64) * self.id_span + part.cell_id[b]
         key, first = np.unique(key, return_index=True)
         return a[first], b[first], key
 
@@ -316,7 +317,7 @@ class Contact:
         grown = self._surface_layer(np.unique(np.concatenate(self.new_faces)))
         added = grown[~sorted_member(self.layer, grown)]
         if len(added):
-            layer = np.insert(self.layer, np.searchsorted(self.layer, added), added)
+            layer = kernels.splice(self.layer, np.searchsorted(self.layer, added), added)
             _, x, local = self._layer_positions(layer, u)
             new = np.searchsorted(layer, added)  # positions of the added cells in the layer
             new_nodes = local[new].ravel()
@@ -335,8 +336,8 @@ class Contact:
                 a, b, key = a[fresh], b[fresh], key[fresh]
                 pos = np.searchsorted(self.pair_key, key)
                 for name, value in self._pair_data(a, b).items():
-                    setattr(self, name, np.insert(getattr(self, name), pos, value))
-                self.pair_key = np.insert(self.pair_key, pos, key)
+                    setattr(self, name, kernels.splice(getattr(self, name), pos, value))
+                self.pair_key = kernels.splice(self.pair_key, pos, key)
             self.layer = layer
             new_layer_nodes = m.cell_nodes[added].ravel()
             self.contact_nodes = np.concatenate([self.contact_nodes, new_layer_nodes])

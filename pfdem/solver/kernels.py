@@ -443,20 +443,30 @@ def select(index, mask):
 
 
 @njit(**FAST)
+def splice(a, pos, values):
+    """np.insert(a, pos, values) for a 1-D array and non-decreasing positions: values[j] goes
+    before a[pos[j]] (after the end for pos[j] = len(a)). The runs of a between the positions
+    are block copies, so a long array with a few insertions costs about one memory copy."""
+    out = np.empty(len(a) + len(values), a.dtype)
+    i = k = 0
+    for j in range(len(values)):
+        p = pos[j]
+        out[k:k + p - i] = a[i:p]
+        k += p - i
+        i = p
+        out[k] = values[j]
+        k += 1
+    out[k:] = a[i:]
+    return out
+
+
+@njit(**FAST)
 def merge_sorted(a, a_key, b, b_key):
-    """Merge two lists ordered by their keys (a_key, b_key ascending) into one, with its keys."""
-    n = len(a) + len(b)
-    out = np.empty(n, a.dtype)
-    key = np.empty(n, a_key.dtype)
-    i = j = 0
-    for k in range(n):
-        if j == len(b) or (i < len(a) and a_key[i] < b_key[j]):
-            out[k], key[k] = a[i], a_key[i]
-            i += 1
-        else:
-            out[k], key[k] = b[j], b_key[j]
-            j += 1
-    return out, key
+    """Merge two lists ordered by their keys (a_key, b_key ascending) into one, with its keys;
+    on equal keys b's entries come first. Each b entry is placed by binary search in a_key and
+    the runs of a between them are block copies (b is the short list: what joins a long one)."""
+    pos = np.searchsorted(a_key, b_key)  # before the first a entry with a key >= its own
+    return splice(a, pos, b), splice(a_key, pos, b_key)
 
 
 @njit(**FAST)
