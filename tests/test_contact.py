@@ -235,10 +235,10 @@ def test_a_pair_waits_while_its_gap_or_its_rest_lasts_and_is_tested_again_after(
     from pfdem.solver import kernels
 
     def triangles(dx):  # two cells, nodes 3c + i; the second shifted by dx along x
-        xy = np.array([[0, 0], [1, 0], [0, 1], [1 + dx, 0], [1 + dx, 1], [dx, 1]], float) * 1e-3
-        return xy
+        return np.array([[0, 0], [1, 0], [0, 1], [1 + dx, 0], [1 + dx, 1], [dx, 1]], float) * 1e-3
 
     def step(X, u, u_built, clearance):
+        """One evaluation of the pair; returns (skipped, largest contact force)."""
         moved = np.zeros(2)
         search.largest_move(u, u_built, np.arange(6), moved)
         f = np.zeros((6, 2))
@@ -246,24 +246,47 @@ def test_a_pair_waits_while_its_gap_or_its_rest_lasts_and_is_tested_again_after(
         out = kernels.contact_forces(u, X, np.zeros((6, 2)), np.array([0]), np.array([1]), none, np.ones(1, bool),
                                      np.ones(1), np.arange(6).reshape(2, 3), np.ones(6, bool), np.ones(1, bool),
                                      np.ones(1, bool), np.ones(6), 0.0, 1.0, moved, clearance, 1e-12, f)
-        return out[3]  # skipped
+        assert out[3] + out[4] == 1  # tested or skipped
+        return out[4], np.abs(f).max()
 
     # Hypotenuses parallel, 1 um apart along x (0.71 um across): rejected with that gap, then
     # skipped until the two cells together have moved that far.
     X, built = triangles(1e-3), np.zeros((6, 2))
     clearance = np.full(1, -np.inf)
-    assert step(X, built, built, clearance) == 0
+    assert step(X, built, built, clearance) == (0, 0.0)
     assert clearance[0] == pytest.approx(1e-6 / np.sqrt(2) - 1e-12, rel=1e-9)  # less the slack
     u = built.copy()
     u[3:, 0] = -0.3e-6  # towards the first
-    assert step(X, u, built, clearance) == 1
+    assert step(X, u, built, clearance)[0] == 1
     u[:3, 0] = 0.45e-6
-    assert step(X, u, built, clearance) == 0  # 0.75 um of moves: tested again (still apart)
+    assert step(X, u, built, clearance)[0] == 0  # 0.75 um of moves: tested again (still apart)
+    # One corner alone moving counts: the far corner of the second cell, 0.8 um in.
+    clearance[:] = -np.inf
+    assert step(X, built, built, clearance)[0] == 0
+    u = built.copy()
+    u[4] = [-0.8e-6, 0.0]  # the second cell's node 1 (at x = 1.001 mm, y = 1 mm)
+    assert step(X, u, built, clearance)[0] == 0
+    # A move away counts as much as one back: the first cell moves 0.6 um away (rejected with a
+    # gap of 1.6 um along x, 1.13 um across; its clearance less that move), then 1.7 um back,
+    # 1.1 um from where the list was built and 0.1 um into the second cell: tested, and pushed.
+    clearance[:] = -np.inf
+    u = built.copy()
+    u[:3, 0] = -0.6e-6
+    assert step(X, u, built, clearance) == (0, 0.0)
+    assert clearance[0] == pytest.approx(1.6e-6 / np.sqrt(2) - 0.6e-6 - 1e-12, rel=1e-9)
+    u[:3, 0] = 1.1e-6
+    skipped, force = step(X, u, built, clearance)
+    assert skipped == 0 and force > 0.0
     # Sharing the hypotenuse's line, touching at rest: rejected, then skipped while at rest.
     X = triangles(0.0)
     clearance = np.full(1, -np.inf)
-    assert step(X, built, built, clearance) == 0 and clearance[0] == 0.0
-    assert step(X, built, built, clearance) == 1
+    assert step(X, built, built, clearance) == (0, 0.0) and clearance[0] == 0.0
+    assert step(X, built, built, clearance)[0] == 1
     u = built.copy()
     u[4, 1] = 1e-200  # any change of a node's u
-    assert step(X, u, built, clearance) == 0
+    assert step(X, u, built, clearance)[0] == 0
+    # An inverted cell (clockwise): its sides' gaps bound nothing, so the pair never waits.
+    X = triangles(1e-3)[[0, 2, 1, 3, 4, 5]]
+    clearance = np.full(1, -np.inf)
+    step(X, built, built, clearance)
+    assert clearance[0] <= 0.0  # no positive clearance: it waits at most while nothing moves

@@ -263,11 +263,12 @@ def test_the_separating_axis_test_rejects_exactly_the_pairs_without_overlap():
 
 
 def test_the_separating_gap_is_a_lower_bound_on_the_distance_between_the_triangles():
-    """contact.separating_gap is >= 0 exactly when contact.separated says so, and then at most
-    the distance between the two triangles (the margin by which a skipped pair stays apart)."""
+    """contact.separating_gap is >= 0 only for triangles without a common area, and then at
+    most the distance between them (the margin by which a skipped pair stays apart), with
+    shapely as the independent reference; a side of zero length gives 0."""
     from shapely.geometry import Polygon
 
-    from pfdem.laws.contact import separated, separating_gap
+    from pfdem.laws.contact import separating_gap
 
     rng = np.random.default_rng(5)
     a, b = np.arange(3), np.arange(3, 6)
@@ -279,9 +280,12 @@ def test_the_separating_gap_is_a_lower_bound_on_the_distance_between_the_triangl
             if np.cross(tri[1] - tri[0], tri[2] - tri[0]) < 0:
                 tri[[1, 2]] = tri[[2, 1]]
         gap = separating_gap(x, a, b)
-        assert (gap >= 0.0) == separated(x, a, b)
+        pa, pb = Polygon(x[:3]), Polygon(x[3:])
+        assert (gap >= 0.0) == (pa.intersection(pb).area < 1e-15)
         if gap >= 0.0:
             apart += 1
-            assert gap <= Polygon(x[:3]).distance(Polygon(x[3:])) * (1 + 1e-12) + 1e-15
-            assert gap > 0.0 or Polygon(x[:3]).distance(Polygon(x[3:])) < 1e-12
+            assert gap <= pa.distance(pb) * (1 + 1e-12) + 1e-15
+            assert gap > 0.0 or pa.distance(pb) < 1e-12
     assert apart > 100
+    x = np.array([[0, 0], [0, 0], [0, 1], [3, 0], [4, 0], [3, 1]], float)  # a collapsed side
+    assert separating_gap(x, a, b) == 0.0

@@ -81,7 +81,8 @@ def separating_gap(x, cn_a, cn_b):
     gives the gap g = min_v -cross(q - p, v - p) / |q - p| >= 0, the distance from that line
     to the other triangle, and so a lower bound on the distance between the two (the first
     triangle lies inside its own side's line). Returns -1 when no side separates: then the
-    triangles overlap with a positive area, or touch."""
+    triangles overlap with a positive area, or touch. A side of zero length "separates" with
+    gap 0 (every cross product is 0), as the plain test says."""
     for side in range(2):
         me = cn_a if side == 0 else cn_b
         other = cn_b if side == 0 else cn_a
@@ -98,8 +99,17 @@ def separating_gap(x, cn_a, cn_b):
                     break
                 least = min(least, -cross)
             if outside:
-                return least / math.sqrt(ex * ex + ey * ey)
+                length = math.sqrt(ex * ex + ey * ey)
+                return least / length if length > 0.0 else 0.0
     return -1.0
+
+
+@njit(cache=True, inline="always")
+def counterclockwise(x, cn):
+    """Whether the triangle (nodes cn in x) has a positive signed area: the separating gap
+    bounds the distance only from the side of a ccw triangle (an inverted cell's does not)."""
+    a, b, c = cn[0], cn[1], cn[2]
+    return (x[b, 0] - x[a, 0]) * (x[c, 1] - x[a, 1]) - (x[b, 1] - x[a, 1]) * (x[c, 0] - x[a, 0]) > 0.0
 
 
 @njit(cache=True, inline="always")

@@ -117,7 +117,8 @@ class Contact:
         self.potential = 0.0
         self.npairs = 0
         self.unmirrored = 0  # acting pairs whose reaction the other owner cannot apply
-        self.evaluated = 0  # candidate pairs the kernel tested, over the run
+        # Over the run, summed over the ranks' lists (a pair two ranks hold counts on each):
+        self.evaluated = 0  # candidate pairs the kernel tested (not bonded, not skipped)
         self.skipped = 0  # candidate pairs it skipped as apart
         if not self.enabled:
             return
@@ -143,9 +144,10 @@ class Contact:
         self.mass = np.repeat(m.rho * m.area / 3, 3)  # every local node, ghosts included
         lengths = np.linalg.norm(np.diff(part.cell_xy[:, [0, 1, 2, 0]], axis=1), axis=2)
         self.margin = c.search_margin * float(lengths.min()) if ncell else 0.0
-        # Rounding allowance of a pair's clearance: the positions' and moves' rounding errors are
-        # below 1e-15 of the specimen's size, this is 1e-6 of the margin.
-        self.slack = 1e-6 * self.margin
+        # Rounding allowance of a pair's clearance: the positions' and the gaps' rounding errors
+        # are a few ulps of the coordinates, the moves' a few ulps of the margin.
+        extent = float(np.abs(model.X).max()) if len(model.X) else 0.0
+        self.slack = max(1e-6 * self.margin, 64.0 * np.finfo(float).eps * extent)
         self.moved = np.zeros(ncell)  # each layer cell's largest move since the last build
         self._setup_parallel(part, comm)
         self.id_span = int(part.cell_id.max(initial=0)) + 1  # pair keys: id_a * span + id_b
@@ -359,12 +361,12 @@ class Contact:
         m = self.model
         if not self.skip_apart:
             self.clearance.fill(-np.inf)
-        potential, dissipated, unmirrored, skipped = kernels.contact_forces(
+        potential, dissipated, unmirrored, tested, skipped = kernels.contact_forces(
             u, m.X, du, self.pair_a, self.pair_b, self.pair_bond, self.bond_active, self.pair_kappa, m.cell_nodes,
             m.is_advanced, self.counted, self.trusted, self.mass, self.friction, dt, self.moved, self.clearance,
             self.slack, f)
         self.unmirrored += unmirrored  # checked collectively by the stepper
-        self.evaluated += len(self.pair_a) - skipped
+        self.evaluated += tested
         self.skipped += skipped
         self.potential = potential
         return dissipated

@@ -19,7 +19,7 @@ import numpy as np
 from numba import njit
 
 from pfdem.laws.cohesive import damage_from_ratio, initiation_ratio, normal_scalar, shear_scalar
-from pfdem.laws.contact import barycentric, friction_force, overlap, separating_gap
+from pfdem.laws.contact import barycentric, counterclockwise, friction_force, overlap, separating_gap
 
 
 #: Compiled as numpy does (no ZeroDivisionError checks): every division in these kernels is by
@@ -332,10 +332,12 @@ def contact_forces(u, X, du, pair_a, pair_b, pair_bond, bond_active, pair_kappa,
 
     Returns the penalty energy and the friction dissipation of the counted pairs, how many
     overlapping pairs are not ``trusted`` (their other owner does not hold both cells: a
-    partition error), and how many pairs were skipped as apart."""
+    partition error), how many pairs were tested (not joined by a bond still in the kernel,
+    and not skipped) and how many were skipped as apart."""
     potential = 0.0
     dissipated = 0.0
     untrusted = 0
+    tested = 0
     skipped = 0
     x = np.empty((6, 2))
     grad = np.empty((6, 2))
@@ -353,6 +355,7 @@ def contact_forces(u, X, du, pair_a, pair_b, pair_bond, bond_active, pair_kappa,
         if reach < clearance[q] or (reach == 0.0 and clearance[q] == 0.0):
             skipped += 1
             continue
+        tested += 1
         for i in range(3):
             nodes[i] = cell_nodes[ca, i]
             nodes[3 + i] = cell_nodes[cb, i]
@@ -368,7 +371,9 @@ def contact_forces(u, X, du, pair_a, pair_b, pair_bond, bond_active, pair_kappa,
             continue
         gap = separating_gap(x, local_a, local_b)
         if gap >= 0.0:
-            clearance[q] = _clearance(gap, reach, slack)
+            # The side's gap bounds the distance only if both cells are ccw (not inverted).
+            ccw = counterclockwise(x, local_a) and counterclockwise(x, local_b)
+            clearance[q] = _clearance(gap, reach, slack) if ccw else -np.inf
             continue
         area = overlap(x, local_a, local_b, grad, cen)
         if area <= 0.0:
@@ -412,7 +417,7 @@ def contact_forces(u, X, du, pair_a, pair_b, pair_bond, bond_active, pair_kappa,
                 f[nodes[i], 1] += fy[i]
         if counted[q]:
             potential += 0.5 * kappa * area * area
-    return potential, dissipated, untrusted, skipped
+    return potential, dissipated, untrusted, tested, skipped
 
 
 def warm_up() -> None:
@@ -444,7 +449,8 @@ def select(index, mask):
 
 @njit(**FAST)
 def splice(a, pos, values):
-    """np.insert(a, pos, values) for a 1-D array and non-decreasing positions: values[j] goes
+    """np.insert(a, pos, values) for a 1-D array and non-decreasing positions in [0, len(a)]
+    (not checked; the callers' come from np.searchsorted of sorted keys): values[j] goes
     before a[pos[j]] (after the end for pos[j] = len(a)). The runs of a between the positions
     are block copies, so a long array with a few insertions costs about one memory copy."""
     out = np.empty(len(a) + len(values), a.dtype)
