@@ -26,6 +26,13 @@ from pfdem.laws.contact import barycentric, counterclockwise, friction_force, ov
 #: a quantity that the setup keeps nonzero (areas, lengths, strengths, masses).
 FAST = dict(cache=True, error_model="numpy")
 
+# The time loop's passes index with unsigned integers (np.uint64): numba then leaves out the
+# negative-index wrap-around of every array access, about 9 % of each pass (measured). Mixed
+# signed and unsigned arithmetic would turn into floats in numba, hence ``e + e`` and
+# ``U1 = np.uint64(1)`` rather than ``2 * e + 1``.
+U1 = np.uint64(1)
+U2 = np.uint64(2)
+
 
 @njit(inline="always", **FAST)
 def biot_strain(h00, h01, h10, h11, corotational):
@@ -132,11 +139,12 @@ def _edge_share(n, slot, side, point_force, couple):
     side * T_k + (+1 at p = 0, -1 at p = 1) * Q_e, slot by slot (a fixed order on any rank)."""
     fx = fy = 0.0
     for s in range(2):
-        k = slot[n, s]
-        if k >= 0:
-            sp = 1.0 - 2.0 * (k & 1)
-            fx += side[n, s] * point_force[k, 0] + sp * couple[k >> 1, 0]
-            fy += side[n, s] * point_force[k, 1] + sp * couple[k >> 1, 1]
+        listed = slot[n, s]
+        if listed >= 0:
+            k, e = np.uint64(listed), np.uint64(listed >> 1)
+            sp = 1.0 - 2.0 * (listed & 1)
+            fx += side[n, s] * point_force[k, 0] + sp * couple[e, 0]
+            fy += side[n, s] * point_force[k, 1] + sp * couple[e, 1]
     return fx, fy
 
 
@@ -146,12 +154,13 @@ def cell_forces(u, cells, grad, area, lam, mu, corotational, slot, side, point_f
     (node 3c + i): f = -A P grad N_i (the bulk, :func:`first_piola`) plus the forces of its
     cohesive integration points (:func:`cohesive_forces` leaves them per point). Each node
     belongs to one cell, so f is assigned, not accumulated: no zeroing, no scatter."""
-    for c in cells:
-        base = 3 * c
-        h00, h01, h10, h11 = _gradient(u, base, base + 1, base + 2, grad[c])
+    for j in range(len(cells)):
+        c = np.uint64(cells[j])
+        base = c + c + c
+        h00, h01, h10, h11 = _gradient(u, base, base + U1, base + U2, grad[c])
         p00, p01, p10, p11 = first_piola(h00, h01, h10, h11, lam[c], mu[c], corotational)
         for i in range(3):
-            n = base + i
+            n = base + np.uint64(i)
             cx, cy = _edge_share(n, slot, side, point_force, couple)
             rx, ry = _resisting(area[c], p00, p01, p10, p11, grad[c], i)
             f[n, 0] = cx - rx
@@ -171,13 +180,14 @@ def cell_step(u, v_half, v_now, inv_mass, cells, grad, area, lam, mu, corotation
     The same operations as cell_forces, then :func:`kick` and :func:`drift`, in one read of each
     cell: f is never stored. A cell reads only its own nodes' u, after the edge pass has read
     them, so updating them in place is safe."""
-    for c in cells:
-        base = 3 * c
-        h00, h01, h10, h11 = _gradient(u, base, base + 1, base + 2, grad[c])
+    for j in range(len(cells)):
+        c = np.uint64(cells[j])
+        base = c + c + c
+        h00, h01, h10, h11 = _gradient(u, base, base + U1, base + U2, grad[c])
         p00, p01, p10, p11 = first_piola(h00, h01, h10, h11, lam[c], mu[c], corotational)
         flagged = has_extra[c]
         for i in range(3):
-            n = base + i
+            n = base + np.uint64(i)
             cx, cy = _edge_share(n, slot, side, point_force, couple)
             rx, ry = _resisting(area[c], p00, p01, p10, p11, grad[c], i)
             fx, fy = cx - rx, cy - ry
@@ -234,9 +244,12 @@ def cohesive_forces(u, active, node_a, node_b, normal, tangent, length, current_
     dissipated = 0.0
     became_full = 0
     released = 0
-    for e in active:
-        was_full = damage[2 * e] >= 1.0 and damage[2 * e + 1] >= 1.0
-        a0, a1, b0, b1 = node_a[e, 0], node_a[e, 1], node_b[e, 0], node_b[e, 1]
+    for i in range(len(active)):
+        e = np.uint64(active[i])
+        e2 = e + e  # point 2 e
+        was_full = damage[e2] >= 1.0 and damage[e2 + U1] >= 1.0
+        a0, a1 = np.uint64(node_a[e, 0]), np.uint64(node_a[e, 1])
+        b0, b1 = np.uint64(node_b[e, 0]), np.uint64(node_b[e, 1])
         nx, ny = normal[e, 0], normal[e, 1]
         tx, ty = tangent[e, 0], tangent[e, 1]
         w = 0.5 * length[e]
@@ -255,8 +268,8 @@ def cohesive_forces(u, active, node_a, node_b, normal, tangent, length, current_
         opened = True
         q = 0.0
         for p in range(2):
-            k = 2 * e + p
-            a, b = node_a[e, p], node_b[e, p]
+            k = e2 + np.uint64(p)
+            a, b = (a0, b0) if p == 0 else (a1, b1)
             jx = u[b, 0] - u[a, 0]
             jy = u[b, 1] - u[a, 1]
             new_n = jx * nx + jy * ny
