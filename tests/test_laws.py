@@ -289,3 +289,21 @@ def test_the_separating_gap_is_a_lower_bound_on_the_distance_between_the_triangl
     assert apart > 100
     x = np.array([[0, 0], [0, 0], [0, 1], [3, 0], [4, 0], [3, 1]], float)  # a collapsed side
     assert separating_gap(x, a, b) == 0.0
+
+
+def test_the_division_free_screen_never_hides_a_ratio_above_one():
+    """cohesive.beyond_strength (K_n <d_n> > t_n0 or K_s |d_s| > t_s0) is False only where the
+    MAXS ratio is <= 1, to the last bit: random separations, and ones within a few ulps of
+    the strengths, where rounding could differ."""
+    from pfdem.laws.cohesive import beyond_strength, initiation_ratio
+
+    rng = np.random.default_rng(8)
+    kn, ks, tn0, ts0 = 2e15, 1e15, 1e7, 3e7
+    dn = np.concatenate([rng.normal(scale=tn0 / kn, size=2000),
+                         tn0 / kn * (1 + rng.integers(-8, 9, 2000) * 2.0**-52)])
+    ds = np.concatenate([rng.normal(scale=ts0 / ks, size=2000),
+                         ts0 / ks * (1 + rng.integers(-8, 9, 2000) * 2.0**-52) * rng.choice([-1, 1], 2000)])
+    ratios = np.array([initiation_ratio(a, b, kn, ks, tn0, ts0) for a, b in zip(dn, ds)])
+    screened = np.array([beyond_strength(a, b, kn, ks, tn0, ts0) for a, b in zip(dn, ds)])
+    assert not (ratios[~screened] > 1.0).any()
+    assert (ratios > 1.0).sum() > 500 and (~screened).sum() > 500  # both sides are exercised

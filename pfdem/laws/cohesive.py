@@ -52,6 +52,15 @@ def initiation_ratio(dn, ds, kn, ks, tn0, ts0):
 
 
 @njit(cache=True, inline="always")
+def beyond_strength(dn, ds, kn, ks, tn0, ts0):
+    """K_n <d_n> > t_n0 or K_s |d_s| > t_s0, without a division. When it is False,
+    :func:`initiation_ratio` <= 1 exactly (a <= b gives fl(a / b) <= 1 for b > 0: the division
+    is correctly rounded and 1 is a double), so this may screen the ratio's two divisions
+    without changing any decision."""
+    return kn * max(dn, 0.0) > tn0 or ks * abs(ds) > ts0
+
+
+@njit(cache=True, inline="always")
 def damage_from_ratio(dn, ds, ratio, damage, kn, ks, gI, gII):
     """Damage after separations (dn, ds) beyond initiation (ratio > 1), given the damage before."""
     dnp = max(dn, 0.0)

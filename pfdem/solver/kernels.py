@@ -18,7 +18,7 @@ import math
 import numpy as np
 from numba import njit
 
-from pfdem.laws.cohesive import damage_from_ratio, initiation_ratio, normal_scalar, shear_scalar
+from pfdem.laws.cohesive import beyond_strength, damage_from_ratio, initiation_ratio, normal_scalar, shear_scalar
 from pfdem.laws.contact import barycentric, counterclockwise, friction_force, overlap, separating_gap
 
 
@@ -233,8 +233,9 @@ def cohesive_forces(u, active, node_a, node_b, normal, tangent, length, current_
     ``stiffness[e] = (K_n, K_s)``, law ``table[law[e]] = (t_n0, t_s0, G_I, G_II)``.
 
     ``dn``, ``ds`` hold the previous separations on entry and the new ones on return. Points
-    below initiation (:func:`pfdem.laws.cohesive.initiation_ratio` <= 1) keep their damage and
-    skip the softening path. Returns the energy dissipated by owned edges, sum w psi_0 dD
+    below initiation (:func:`pfdem.laws.cohesive.initiation_ratio` <= 1, screened without its
+    divisions by :func:`pfdem.laws.cohesive.beyond_strength`) keep their damage and skip the
+    softening path. Returns the energy dissipated by owned edges, sum w psi_0 dD
     (psi_0 at the mean of the old and new separations), how many edges became fully damaged
     (D = 1 at both points) in this call, and how many are fully damaged and open (d_n >= 0 at
     both points too: ready to leave the kernel); their ids are listed in ``events[0]`` and
@@ -276,7 +277,9 @@ def cohesive_forces(u, active, node_a, node_b, normal, tangent, length, current_
             new_s = jx * tx + jy * ty
             before = damage[k]
             after = before
-            ratio = initiation_ratio(new_n, new_s, kn, ks, tn0, ts0)
+            # The ratio's divisions only where the division-free test says it may exceed 1.
+            ratio = initiation_ratio(new_n, new_s, kn, ks, tn0, ts0) if beyond_strength(
+                new_n, new_s, kn, ks, tn0, ts0) else 0.0
             if ratio > 1.0:
                 after = damage_from_ratio(new_n, new_s, ratio, before, kn, ks, gI, gII)
                 if before == 0.0 and after > 0.0:
