@@ -236,12 +236,12 @@ def test_overlap_of_triangles_with_coincident_sides_takes_each_boundary_segment_
 
 
 def test_the_separating_axis_test_rejects_exactly_the_pairs_without_overlap():
-    """contact.separated (the cheap rejection before clipping) says separated only when the
+    """contact.separating_gap >= 0 (the cheap rejection before clipping) says separated only when the
     intersection has no area, and for two triangles also whenever it has none (a separating
     line always runs along a side): random pairs and neighbours sharing a side."""
     from shapely.geometry import Polygon
 
-    from pfdem.laws.contact import separated
+    from pfdem.laws.contact import separating_gap
 
     rng = np.random.default_rng(21)
     a, b = np.arange(3), np.arange(3, 6)
@@ -254,7 +254,7 @@ def test_the_separating_axis_test_rejects_exactly_the_pairs_without_overlap():
             if np.cross(tri[1] - tri[0], tri[2] - tri[0]) < 0:
                 tri[[1, 2]] = tri[[2, 1]]
         area = Polygon(x[:3]).intersection(Polygon(x[3:])).area
-        if separated(x, a, b):
+        if separating_gap(x, a, b) >= 0.0:
             rejected += 1
             assert area < 1e-15
         else:

@@ -112,13 +112,6 @@ def counterclockwise(x, cn):
     return (x[b, 0] - x[a, 0]) * (x[c, 1] - x[a, 1]) - (x[b, 1] - x[a, 1]) * (x[c, 0] - x[a, 0]) > 0.0
 
 
-@njit(cache=True, inline="always")
-def separated(x, cn_a, cn_b):
-    """Whether a side of one ccw triangle has the whole other triangle on or outside its line
-    (:func:`separating_gap` >= 0): then the overlap has no area, and the clipping need not run."""
-    return separating_gap(x, cn_a, cn_b) >= 0.0
-
-
 @njit(cache=True)
 def overlap(x, cn_a, cn_b, grad, cen):
     """Overlap area A of two ccw triangles (node indices cn_a, cn_b in x), its gradient
