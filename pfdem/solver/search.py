@@ -86,18 +86,14 @@ def candidate_pairs(x, node_list, node_cell, cell_list, cell_nodes, margin):
 @njit(cache=True)
 def reaching(x, cell_nodes, lo, hi, margin):
     """For the points of the box [lo, hi]: the cells (rows of cell_nodes) whose box grown by
-    ``margin`` meets it, and the nodes (rows of x) inside it grown by ``margin``. The bounds
-    are rounded as :func:`candidate_pairs` rounds them, so that no candidate of a point of
-    the box, or of a cell inside it, is left out."""
+    ``margin`` meets it, and the nodes (rows of x) inside it grown by ``margin``. The cells'
+    boxes are :func:`candidate_pairs`' own (:func:`_boxes`), so that no candidate of a point
+    of the box, or of a cell inside it, is left out."""
+    box_lo, box_hi = _boxes(x, np.arange(len(cell_nodes)), cell_nodes, margin)
     cells = np.empty(len(cell_nodes), np.int64)
     nc = 0
     for c in range(len(cell_nodes)):
-        meets = True
-        for d in range(2):
-            a, b, e = x[cell_nodes[c, 0], d], x[cell_nodes[c, 1], d], x[cell_nodes[c, 2], d]
-            if max(a, b, e) + margin < lo[d] or min(a, b, e) - margin > hi[d]:
-                meets = False
-        if meets:
+        if not (box_hi[c, 0] < lo[0] or box_lo[c, 0] > hi[0] or box_hi[c, 1] < lo[1] or box_lo[c, 1] > hi[1]):
             cells[nc] = c
             nc += 1
     glo0, glo1, ghi0, ghi1 = lo[0] - margin, lo[1] - margin, hi[0] + margin, hi[1] + margin
