@@ -187,6 +187,81 @@ def current_frame_edge(u, X, n, t, damage=None, kn=2e15, ks=1e15):
     return f, dn, ds, damage
 
 
+def mixed_edges(rng, ne):
+    """ne edges with their own four nodes, both law rows, and separations and damage spread over
+    every path of the edge pass: below strength, beyond it (damage grows, or starts), partly and
+    fully damaged, closed and open."""
+    angle = rng.uniform(0.0, 2.0 * np.pi, ne)
+    t = np.column_stack([np.cos(angle), np.sin(angle)])
+    side = rng.choice([-1.0, 1.0], ne)[:, None]
+    n = side * np.column_stack([t[:, 1], -t[:, 0]])
+    node_a = np.column_stack([4 * np.arange(ne), 4 * np.arange(ne) + 1])
+    node_b = node_a + 2
+    law_row = rng.integers(0, 2, ne).astype(np.int8)
+    table = np.array([[8e6, 20e6, 30.0, 60.0], [4e6, 10e6, 10.0, 20.0]])
+    stiffness = np.column_stack([rng.uniform(0.5, 2.0, ne), rng.uniform(0.5, 2.0, ne)]) * 1e15
+    # openings around the initiation opening t0 / K ~ 1e-8 m, from a tenth to five times it
+    u = rng.normal(size=(4 * ne, 2)) * 1e-8 * rng.uniform(0.1, 5.0, (4 * ne, 1))
+    u[np.repeat(rng.random(ne) < 0.05, 4)] *= 1e3  # past the final opening 2 G_c / t_0 ~ 5e-6 m
+    damage = np.where(rng.random(2 * ne) < 0.5, 0.0, rng.random(2 * ne))
+    damage[rng.random(2 * ne) < 0.2] = 1.0
+    full_edges = rng.random(ne) < 0.1
+    damage.reshape(ne, 2)[full_edges] = 1.0
+    u[np.repeat(full_edges & (rng.random(ne) < 0.5), 4)] *= 1e-3  # broken, and open or shut far below strength
+    dn, ds = rng.normal(size=(2, 2 * ne)) * 1e-8
+    length = rng.uniform(0.5e-4, 2e-4, ne)
+    return dict(u=u, node_a=node_a, node_b=node_b, normal=n, tangent=t, length=length, stiffness=stiffness,
+                law=law_row, table=table, damage=damage, dn=dn, ds=ds, owned=rng.random(ne) < 0.8)
+
+
+@pytest.mark.parametrize("current_frame", [True, False])
+def test_the_blocked_edge_pass_is_the_edge_by_edge_pass_to_the_bit(current_frame):
+    """The edge pass runs in blocks: a vectorised loop at the present damage, then the damage
+    path for the edges it flags. Over edges on every path, both laws, active lists with gaps
+    and runs longer than a block, it must give what each edge's full law gives, edge by edge,
+    to the last bit: forces, couples, damage, separations, initiation modes, the events and the
+    dissipated energy summed in the same order."""
+    rng = np.random.default_rng(7)
+    ne = 3 * kernels.EDGE_BLOCK + 100
+    edges = mixed_edges(rng, ne)
+    keep = rng.random(ne) < 0.9
+    keep[kernels.EDGE_BLOCK // 2: 2 * kernels.EDGE_BLOCK] = True  # one run longer than a block
+    active = np.flatnonzero(keep)
+
+    def state():
+        return dict(damage=edges["damage"].copy(), dn=edges["dn"].copy(), ds=edges["ds"].copy(),
+                    init_mode=np.full(2 * ne, -1, np.int8), point_force=np.full((2 * ne, 2), np.nan),
+                    couple=np.full((ne, 2), np.nan))
+
+    e = edges
+    blocked = state()
+    events = np.zeros((2, ne), np.int64)
+    lost, n_full, n_released = kernels.cohesive_forces(
+        e["u"], active, e["node_a"], e["node_b"], e["normal"], e["tangent"], e["length"], current_frame,
+        e["stiffness"], e["law"], e["table"], blocked["damage"], blocked["dn"], blocked["ds"], e["owned"],
+        blocked["init_mode"], blocked["point_force"], blocked["couple"], events)
+
+    single = state()
+    ref_lost, ref_full, ref_released = 0.0, [], []
+    for edge in active:
+        old = (single["dn"][2 * edge], single["ds"][2 * edge], single["dn"][2 * edge + 1], single["ds"][2 * edge + 1])
+        ref_lost, now_full, now_released = kernels._edge_law(
+            ref_lost, np.uint64(edge), e["u"], e["node_a"], e["node_b"], e["normal"], e["tangent"], e["length"],
+            current_frame, e["stiffness"], e["law"], e["table"], single["damage"], old, single["dn"], single["ds"],
+            e["owned"], single["init_mode"], single["point_force"], single["couple"])
+        ref_full += [edge] if now_full else []
+        ref_released += [edge] if now_released else []
+
+    for name in single:
+        assert np.array_equal(blocked[name], single[name], equal_nan=True), name
+    assert lost == ref_lost and lost > 0.0
+    assert list(events[0, :n_full]) == ref_full and n_full > 0
+    assert list(events[1, :n_released]) == ref_released and n_released > 0
+    # every path was taken: points below strength, damage started, grown, and full edges kept
+    assert (blocked["init_mode"] >= 0).sum() > 0
+    assert np.isnan(blocked["point_force"][~np.repeat(keep, 2)]).all()
+
+
 def test_current_frame_cohesive_edge_is_blind_to_rigid_rotation():
     rng = np.random.default_rng(8)
     X, n, t = edge_pair(rng)

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 
+import llvmlite.binding as llvm
 import numpy as np
 from numba import njit
 
@@ -32,6 +33,11 @@ FAST = dict(cache=True, error_model="numpy")
 # ``U1 = np.uint64(1)`` rather than ``2 * e + 1``.
 U1 = np.uint64(1)
 U2 = np.uint64(2)
+
+# LLVM gives up vectorising a loop that needs more than 16 run-time checks of its index
+# arithmetic (the unsigned 2 e + 1, 4 e + 3 of the interleaved arrays); the edge pass's
+# elastic loop needs more, and vectorised it is about twice as fast (docs/performance.md).
+llvm.set_option("", "-vectorize-scev-check-threshold=128")
 
 
 @njit(inline="always", **FAST)
@@ -215,6 +221,156 @@ def gather_edge_forces(nodes, slot, side, point_force, couple, f):
         f[n, 1] += cy
 
 
+#: Edges per block of the edge pass: its six scratch rows (24 KB) stay in the L1 cache.
+EDGE_BLOCK = 512
+
+
+@njit(inline="always", **FAST)
+def _edge_law(dissipated, e, u, node_a, node_b, normal, tangent, length, current_frame, stiffness, law, table, damage,
+              old, dn, ds, owned, init_mode, point_force, couple):
+    """One edge of :func:`cohesive_forces` in full, damage path included: its separations, damage,
+    point forces and couple, given its previous separations ``old`` = (d_n, d_s, d_n, d_s) of
+    points 0 and 1. Returns ``dissipated`` plus the energy it dissipated (added point
+    by point, as the pass sums), whether it became fully damaged (D = 1 at both points) and
+    whether it is fully damaged and open."""
+    e2 = e + e  # point 2 e
+    was_full = damage[e2] >= 1.0 and damage[e2 + U1] >= 1.0
+    a0, a1 = np.uint64(node_a[e, 0]), np.uint64(node_a[e, 1])
+    b0, b1 = np.uint64(node_b[e, 0]), np.uint64(node_b[e, 1])
+    nx, ny = normal[e, 0], normal[e, 1]
+    tx, ty = tangent[e, 0], tangent[e, 1]
+    w = 0.5 * length[e]
+    inv_len = 0.0
+    if current_frame:
+        mx = length[e] * tx + 0.5 * (u[a1, 0] + u[b1, 0] - u[a0, 0] - u[b0, 0])
+        my = length[e] * ty + 0.5 * (u[a1, 1] + u[b1, 1] - u[a0, 1] - u[b0, 1])
+        side = nx * ty - ny * tx  # +1 when n = (t_y, -t_x)
+        inv_len = 1.0 / math.sqrt(mx * mx + my * my)
+        tx, ty = mx * inv_len, my * inv_len
+        nx, ny = side * ty, -side * tx
+    kn, ks = stiffness[e, 0], stiffness[e, 1]
+    row = law[e]
+    tn0, ts0, gI, gII = table[row, 0], table[row, 1], table[row, 2], table[row, 3]
+    full = True
+    opened = True
+    q = 0.0
+    for p in range(2):
+        k = e2 + np.uint64(p)
+        a, b = (a0, b0) if p == 0 else (a1, b1)
+        jx = u[b, 0] - u[a, 0]
+        jy = u[b, 1] - u[a, 1]
+        new_n = jx * nx + jy * ny
+        new_s = jx * tx + jy * ty
+        before = damage[k]
+        after = before
+        # The ratio's divisions only where the division-free test says it may exceed 1.
+        ratio = initiation_ratio(new_n, new_s, kn, ks, tn0, ts0) if beyond_strength(
+            new_n, new_s, kn, ks, tn0, ts0) else 0.0
+        if ratio > 1.0:
+            after = damage_from_ratio(new_n, new_s, ratio, before, kn, ks, gI, gII)
+            if before == 0.0 and after > 0.0:
+                init_mode[k] = 0 if kn * max(new_n, 0.0) / tn0 >= ks * abs(new_s) / ts0 else 1
+            if after > before:
+                if owned[e]:
+                    old_n = max(old[p + p], 0.0)
+                    old_s = old[p + p + 1]
+                    cur_n = max(new_n, 0.0)
+                    psi0 = 0.25 * (kn * (old_n * old_n + cur_n * cur_n) + ks * (old_s * old_s + new_s * new_s))
+                    dissipated += w * psi0 * (after - before)
+                damage[k] = after
+        dn[k], ds[k] = new_n, new_s
+        full = full and after >= 1.0
+        opened = opened and new_n >= 0.0
+        tn = normal_scalar(new_n, after, kn) * w
+        ts = shear_scalar(new_s, after, ks) * w
+        point_force[k, 0] = tn * nx + ts * tx
+        point_force[k, 1] = tn * ny + ts * ty
+        if current_frame:
+            open_n = kn * (1.0 - after) if new_n > 0.0 else kn
+            q += w * new_n * new_s * (ks * (1.0 - after) - open_n)
+    q *= 0.5 * inv_len
+    couple[e, 0] = q * nx
+    couple[e, 1] = q * ny
+    return dissipated, full and not was_full, full and opened
+
+
+@njit(**FAST)
+def _edge_jumps(u, node_a, node_b, first, count, jump):
+    """Rows of ``jump`` for edges first .. first + count - 1: the jumps u_B - u_A at the two points
+    (x0, y0, x1, y1) and half the change of the mid-line, ((u_A + u_B)_1 - (u_A + u_B)_0) / 2 (x, y)."""
+    for j in range(count):
+        e = np.uint64(first + j)
+        a0, a1 = np.uint64(node_a[e, 0]), np.uint64(node_a[e, 1])
+        b0, b1 = np.uint64(node_b[e, 0]), np.uint64(node_b[e, 1])
+        jump[0, j] = u[b0, 0] - u[a0, 0]
+        jump[1, j] = u[b0, 1] - u[a0, 1]
+        jump[2, j] = u[b1, 0] - u[a1, 0]
+        jump[3, j] = u[b1, 1] - u[a1, 1]
+        jump[4, j] = 0.5 * (u[a1, 0] + u[b1, 0] - u[a0, 0] - u[b0, 0])
+        jump[5, j] = 0.5 * (u[a1, 1] + u[b1, 1] - u[a0, 1] - u[b0, 1])
+
+
+@njit(**FAST)
+def _elastic_edges(first, count, normal, tangent, length, current_frame, stiffness, law, strengths, damage, dn, ds,
+                   point_force, couple, jx0, jy0, jx1, jy1, hx, hy, hard):
+    """The forces and separations of :func:`cohesive_forces` for edges first .. first + count - 1
+    at their present damage, from their :func:`_edge_jumps` (jx0 .. hy). On return jx0, jy0,
+    jx1, jy1 hold the previous separations (d_n, d_s at points 0 and 1) and ``hard[j]`` says
+    whether the edge needs the damage path: beyond strength at a point
+    (:func:`pfdem.laws.cohesive.beyond_strength`) or fully damaged. ``strengths`` are the
+    (t_n0, t_s0) of law rows 0 and 1 (of a table of one or two rows), picked by ``law[e]`` (a read from the table through
+    law[e] would stop the vectorisation: its bounds are unknown). ``normal``, ``tangent``,
+    ``stiffness``, ``point_force`` and ``couple`` are flat (C-order) views: one straight loop
+    over unit- and fixed-stride arrays, which the compiler vectorises."""
+    tn0_a, ts0_a, tn0_b, ts0_b = strengths
+    for j in range(count):
+        jj = np.uint64(j)
+        e = np.uint64(first + j)
+        e2 = e + e
+        e4 = e2 + e2
+        nx, ny = normal[e2], normal[e2 + U1]
+        tx, ty = tangent[e2], tangent[e2 + U1]
+        w = 0.5 * length[e]
+        inv_len = 0.0
+        if current_frame:
+            mx = length[e] * tx + hx[jj]
+            my = length[e] * ty + hy[jj]
+            side = nx * ty - ny * tx
+            inv_len = 1.0 / math.sqrt(mx * mx + my * my)
+            tx, ty = mx * inv_len, my * inv_len
+            nx, ny = side * ty, -side * tx
+        kn, ks = stiffness[e2], stiffness[e2 + U1]
+        n0 = jx0[jj] * nx + jy0[jj] * ny
+        s0 = jx0[jj] * tx + jy0[jj] * ty
+        n1 = jx1[jj] * nx + jy1[jj] * ny
+        s1 = jx1[jj] * tx + jy1[jj] * ty
+        d0, d1 = damage[e2], damage[e2 + U1]
+        tn = normal_scalar(n0, d0, kn) * w
+        ts = shear_scalar(s0, d0, ks) * w
+        point_force[e4] = tn * nx + ts * tx
+        point_force[e4 + U1] = tn * ny + ts * ty
+        tn = normal_scalar(n1, d1, kn) * w
+        ts = shear_scalar(s1, d1, ks) * w
+        point_force[e4 + U2] = tn * nx + ts * tx
+        point_force[e4 + U2 + U1] = tn * ny + ts * ty
+        q = 0.0
+        if current_frame:
+            open_n = kn * (1.0 - d0) if n0 > 0.0 else kn
+            q += w * n0 * s0 * (ks * (1.0 - d0) - open_n)
+            open_n = kn * (1.0 - d1) if n1 > 0.0 else kn
+            q += w * n1 * s1 * (ks * (1.0 - d1) - open_n)
+        q *= 0.5 * inv_len
+        couple[e2] = q * nx
+        couple[e2 + U1] = q * ny
+        jx0[jj], jy0[jj], jx1[jj], jy1[jj] = dn[e2], ds[e2], dn[e2 + U1], ds[e2 + U1]
+        dn[e2], ds[e2], dn[e2 + U1], ds[e2 + U1] = n0, s0, n1, s1
+        second = law[e] != 0
+        tn0 = tn0_b if second else tn0_a
+        ts0 = ts0_b if second else ts0_a
+        hard[jj] = (kn * max(n0, 0.0) > tn0) | (kn * max(n1, 0.0) > tn0) | (ks * abs(s0) > ts0) | (
+            ks * abs(s1) > ts0) | ((d0 >= 1.0) & (d1 >= 1.0))
+
+
 @njit(**FAST)
 def cohesive_forces(u, active, node_a, node_b, normal, tangent, length, current_frame, stiffness, law, table,
                     damage, dn, ds, owned, init_mode, point_force, couple, events):
@@ -230,7 +386,8 @@ def cohesive_forces(u, active, node_a, node_b, normal, tangent, length, current_
     Q = sum_p (T_s d_n - T_n d_s) / |m| = sum_p w d_n d_s (K_s (1 - D) - K_n (1 - D [d_n > 0])) / |m|
     (zero for an undamaged edge with K_n = K_s), the couple -Q n / 2 acts on both nodes at p = 1
     and +Q n / 2 on both at p = 0; ``couple[e]`` holds +Q n / 2. Per edge: penalties
-    ``stiffness[e] = (K_n, K_s)``, law ``table[law[e]] = (t_n0, t_s0, G_I, G_II)``.
+    ``stiffness[e] = (K_n, K_s)``, law ``table[law[e]] = (t_n0, t_s0, G_I, G_II)`` (one or two
+    rows: intragranular and grain boundary).
 
     ``dn``, ``ds`` hold the previous separations on entry and the new ones on return. Points
     below initiation (:func:`pfdem.laws.cohesive.initiation_ratio` <= 1, screened without its
@@ -241,75 +398,49 @@ def cohesive_forces(u, active, node_a, node_b, normal, tangent, length, current_
     both points too: ready to leave the kernel); their ids are listed in ``events[0]`` and
     ``events[1]`` (each of length >= the number of listed edges). When a point's damage first starts,
     ``init_mode`` records which MAXS term reached 1: 0 tensile, 1 shear.
+
+    The listed edges go in blocks of consecutive ids. Each block's separations and forces are
+    first computed at the present damage by one vectorised loop (:func:`_elastic_edges`); the
+    edges it finds beyond strength at a point, or fully damaged, are then redone one by one in
+    full (:func:`_edge_law`). Every value is formed by the same operations either way, so the
+    results are those of an edge-by-edge pass to the bit.
     """
     dissipated = 0.0
     became_full = 0
     released = 0
-    for i in range(len(active)):
-        e = np.uint64(active[i])
-        e2 = e + e  # point 2 e
-        was_full = damage[e2] >= 1.0 and damage[e2 + U1] >= 1.0
-        a0, a1 = np.uint64(node_a[e, 0]), np.uint64(node_a[e, 1])
-        b0, b1 = np.uint64(node_b[e, 0]), np.uint64(node_b[e, 1])
-        nx, ny = normal[e, 0], normal[e, 1]
-        tx, ty = tangent[e, 0], tangent[e, 1]
-        w = 0.5 * length[e]
-        inv_len = 0.0
-        if current_frame:
-            mx = length[e] * tx + 0.5 * (u[a1, 0] + u[b1, 0] - u[a0, 0] - u[b0, 0])
-            my = length[e] * ty + 0.5 * (u[a1, 1] + u[b1, 1] - u[a0, 1] - u[b0, 1])
-            side = nx * ty - ny * tx  # +1 when n = (t_y, -t_x)
-            inv_len = 1.0 / math.sqrt(mx * mx + my * my)
-            tx, ty = mx * inv_len, my * inv_len
-            nx, ny = side * ty, -side * tx
-        kn, ks = stiffness[e, 0], stiffness[e, 1]
-        row = law[e]
-        tn0, ts0, gI, gII = table[row, 0], table[row, 1], table[row, 2], table[row, 3]
-        full = True
-        opened = True
-        q = 0.0
-        for p in range(2):
-            k = e2 + np.uint64(p)
-            a, b = (a0, b0) if p == 0 else (a1, b1)
-            jx = u[b, 0] - u[a, 0]
-            jy = u[b, 1] - u[a, 1]
-            new_n = jx * nx + jy * ny
-            new_s = jx * tx + jy * ty
-            before = damage[k]
-            after = before
-            # The ratio's divisions only where the division-free test says it may exceed 1.
-            ratio = initiation_ratio(new_n, new_s, kn, ks, tn0, ts0) if beyond_strength(
-                new_n, new_s, kn, ks, tn0, ts0) else 0.0
-            if ratio > 1.0:
-                after = damage_from_ratio(new_n, new_s, ratio, before, kn, ks, gI, gII)
-                if before == 0.0 and after > 0.0:
-                    init_mode[k] = 0 if kn * max(new_n, 0.0) / tn0 >= ks * abs(new_s) / ts0 else 1
-                if after > before:
-                    if owned[e]:
-                        old_n = max(dn[k], 0.0)
-                        cur_n = max(new_n, 0.0)
-                        psi0 = 0.25 * (kn * (old_n * old_n + cur_n * cur_n) + ks * (ds[k] * ds[k] + new_s * new_s))
-                        dissipated += w * psi0 * (after - before)
-                    damage[k] = after
-            dn[k], ds[k] = new_n, new_s
-            full = full and after >= 1.0
-            opened = opened and new_n >= 0.0
-            tn = normal_scalar(new_n, after, kn) * w
-            ts = shear_scalar(new_s, after, ks) * w
-            point_force[k, 0] = tn * nx + ts * tx
-            point_force[k, 1] = tn * ny + ts * ty
-            if current_frame:
-                open_n = kn * (1.0 - after) if new_n > 0.0 else kn
-                q += w * new_n * new_s * (ks * (1.0 - after) - open_n)
-        q *= 0.5 * inv_len
-        couple[e, 0] = q * nx
-        couple[e, 1] = q * ny
-        if full and not was_full:
-            events[0, became_full] = e
-            became_full += 1
-        if full and opened:
-            events[1, released] = e
-            released += 1
+    scratch = np.empty((6, EDGE_BLOCK))
+    jx0, jy0, jx1, jy1, hx, hy = scratch[0], scratch[1], scratch[2], scratch[3], scratch[4], scratch[5]
+    if table.shape[0] > 2:
+        raise ValueError("cohesive_forces: the law table has at most two rows (intragranular, grain boundary)")
+    last = table.shape[0] - 1
+    strengths = (table[0, 0], table[0, 1], table[last, 0], table[last, 1])
+    hard = np.empty(EDGE_BLOCK, np.bool_)
+    flat_n, flat_t, flat_k = normal.reshape(-1), tangent.reshape(-1), stiffness.reshape(-1)
+    flat_force, flat_couple = point_force.reshape(-1), couple.reshape(-1)
+    n = len(active)
+    i = 0
+    while i < n:
+        first = active[i]
+        count = 1
+        while i + count < n and count < EDGE_BLOCK and active[i + count] == first + count:
+            count += 1
+        _edge_jumps(u, node_a, node_b, first, count, scratch)
+        _elastic_edges(first, count, flat_n, flat_t, length, current_frame, flat_k, law, strengths, damage, dn, ds,
+                       flat_force, flat_couple, jx0, jy0, jx1, jy1, hx, hy, hard)
+        for j in range(count):
+            if hard[j]:
+                old = (jx0[j], jy0[j], jx1[j], jy1[j])
+                e = np.uint64(first + j)
+                dissipated, now_full, now_released = _edge_law(
+                    dissipated, e, u, node_a, node_b, normal, tangent, length, current_frame, stiffness, law, table,
+                    damage, old, dn, ds, owned, init_mode, point_force, couple)
+                if now_full:
+                    events[0, became_full] = e
+                    became_full += 1
+                if now_released:
+                    events[1, released] = e
+                    released += 1
+        i += count
     return dissipated, became_full, released
 
 
