@@ -1,7 +1,10 @@
 """The compiled kernels compute the same forces as the numpy form of the laws."""
 
+import types
+
 import numpy as np
 import pytest
+from numba import njit
 
 from pfdem.laws import cohesive as law
 from pfdem.laws.elasticity import (corotational_strain, cst_gradients, cst_internal_forces, cst_strain, lame,
@@ -214,12 +217,20 @@ def mixed_edges(rng, ne):
                 law=law_row, table=table, damage=damage, dn=dn, ds=ds, owned=rng.random(ne) < 0.8)
 
 
+def edge_by_edge_pass():
+    """kernels.cohesive_forces compiled with every run of edges taken edge by edge with the full
+    law (its vectorised block path never used)."""
+    py = kernels.cohesive_forces.py_func
+    scalar = types.FunctionType(py.__code__, {**vars(kernels), "SHORT_RUN": 2**62}, "edge_by_edge")
+    return njit(error_model="numpy")(scalar)
+
+
 @pytest.mark.parametrize("current_frame", [True, False])
 def test_the_blocked_edge_pass_is_the_edge_by_edge_pass_to_the_bit(current_frame):
-    """The edge pass runs in blocks: a vectorised loop at the present damage, then the damage
-    path for the edges it flags. Over edges on every path, both laws, active lists with gaps
-    and runs longer than a block, it must give what each edge's full law gives, edge by edge,
-    to the last bit: forces, couples, damage, separations, initiation modes, the events and the
+    """The edge pass runs in blocks: a vectorised loop at the present damage, then the full law
+    for the edges it flags. Over edges on every path, both laws, active lists with gaps (short
+    runs) and runs longer than a block, it must give what the full law gives edge by edge, to
+    the last bit: forces, couples, damage, separations, initiation modes, the events and the
     dissipated energy summed in the same order."""
     rng = np.random.default_rng(7)
     ne = 3 * kernels.EDGE_BLOCK + 100
@@ -228,37 +239,29 @@ def test_the_blocked_edge_pass_is_the_edge_by_edge_pass_to_the_bit(current_frame
     keep[kernels.EDGE_BLOCK // 2: 2 * kernels.EDGE_BLOCK] = True  # one run longer than a block
     active = np.flatnonzero(keep)
 
-    def state():
-        return dict(damage=edges["damage"].copy(), dn=edges["dn"].copy(), ds=edges["ds"].copy(),
-                    init_mode=np.full(2 * ne, -1, np.int8), point_force=np.full((2 * ne, 2), np.nan),
-                    couple=np.full((ne, 2), np.nan))
+    def run(kernel):
+        e = edges
+        st = dict(damage=e["damage"].copy(), dn=e["dn"].copy(), ds=e["ds"].copy(),
+                  init_mode=np.full(2 * ne, -1, np.int8), point_force=np.full((2 * ne, 2), np.nan),
+                  couple=np.full((ne, 2), np.nan))
+        events = np.zeros((2, ne), np.int64)
+        lost, n_full, n_released = kernel(
+            e["u"], active, e["node_a"], e["node_b"], e["normal"], e["tangent"], e["length"], current_frame,
+            e["stiffness"], e["law"], e["table"], st["damage"], st["dn"], st["ds"], e["owned"], st["init_mode"],
+            st["point_force"], st["couple"], events)
+        return st, lost, list(events[0, :n_full]), list(events[1, :n_released])
 
-    e = edges
-    blocked = state()
-    events = np.zeros((2, ne), np.int64)
-    lost, n_full, n_released = kernels.cohesive_forces(
-        e["u"], active, e["node_a"], e["node_b"], e["normal"], e["tangent"], e["length"], current_frame,
-        e["stiffness"], e["law"], e["table"], blocked["damage"], blocked["dn"], blocked["ds"], e["owned"],
-        blocked["init_mode"], blocked["point_force"], blocked["couple"], events)
-
-    single = state()
-    ref_lost, ref_full, ref_released = 0.0, [], []
-    for edge in active:
-        old = (single["dn"][2 * edge], single["ds"][2 * edge], single["dn"][2 * edge + 1], single["ds"][2 * edge + 1])
-        ref_lost, now_full, now_released = kernels._edge_law(
-            ref_lost, np.uint64(edge), e["u"], e["node_a"], e["node_b"], e["normal"], e["tangent"], e["length"],
-            current_frame, e["stiffness"], e["law"], e["table"], single["damage"], old, single["dn"], single["ds"],
-            e["owned"], single["init_mode"], single["point_force"], single["couple"])
-        ref_full += [edge] if now_full else []
-        ref_released += [edge] if now_released else []
-
+    blocked, lost, full, released = run(kernels.cohesive_forces)
+    single, ref_lost, ref_full, ref_released = run(edge_by_edge_pass())
     for name in single:
         assert np.array_equal(blocked[name], single[name], equal_nan=True), name
     assert lost == ref_lost and lost > 0.0
-    assert list(events[0, :n_full]) == ref_full and n_full > 0
-    assert list(events[1, :n_released]) == ref_released and n_released > 0
-    # every path was taken: points below strength, damage started, grown, and full edges kept
+    assert full == ref_full and len(full) > 0
+    assert released == ref_released and len(released) > 0
+    # every path was taken: damage started, short runs and vectorised blocks, edges not listed untouched
     assert (blocked["init_mode"] >= 0).sum() > 0
+    runs = np.diff(np.flatnonzero(np.diff(np.concatenate([[0], keep, [0]]))))[::2]
+    assert runs.min() < kernels.SHORT_RUN and runs.max() > kernels.EDGE_BLOCK
     assert np.isnan(blocked["point_force"][~np.repeat(keep, 2)]).all()
 
 

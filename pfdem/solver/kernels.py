@@ -34,10 +34,20 @@ FAST = dict(cache=True, error_model="numpy")
 U1 = np.uint64(1)
 U2 = np.uint64(2)
 
-# LLVM gives up vectorising a loop that needs more than 16 run-time checks of its index
-# arithmetic (the unsigned 2 e + 1, 4 e + 3 of the interleaved arrays); the edge pass's
-# elastic loop needs more, and vectorised it is about twice as fast (docs/performance.md).
-llvm.set_option("", "-vectorize-scev-check-threshold=128")
+
+
+def vectorised(signature):
+    """``njit(signature)`` compiled now, with LLVM allowed more run-time checks of a loop's index
+    arithmetic than its default 16 (the 2 e + 1, 4 e + 3 of interleaved arrays need more; LLVM
+    has had the option since 3.7), and the default restored at once, so that no other loop of
+    the process is compiled differently."""
+    def compile_now(fn):
+        llvm.set_option("", "-vectorize-scev-check-threshold=128")
+        try:
+            return njit(signature, **FAST)(fn)
+        finally:
+            llvm.set_option("", "-vectorize-scev-check-threshold=16")
+    return compile_now
 
 
 @njit(inline="always", **FAST)
@@ -223,75 +233,8 @@ def gather_edge_forces(nodes, slot, side, point_force, couple, f):
 
 #: Edges per block of the edge pass: its six scratch rows (24 KB) stay in the L1 cache.
 EDGE_BLOCK = 512
-
-
-@njit(inline="always", **FAST)
-def _edge_law(dissipated, e, u, node_a, node_b, normal, tangent, length, current_frame, stiffness, law, table, damage,
-              old, dn, ds, owned, init_mode, point_force, couple):
-    """One edge of :func:`cohesive_forces` in full, damage path included: its separations, damage,
-    point forces and couple, given its previous separations ``old`` = (d_n, d_s, d_n, d_s) of
-    points 0 and 1. Returns ``dissipated`` plus the energy it dissipated (added point
-    by point, as the pass sums), whether it became fully damaged (D = 1 at both points) and
-    whether it is fully damaged and open."""
-    e2 = e + e  # point 2 e
-    was_full = damage[e2] >= 1.0 and damage[e2 + U1] >= 1.0
-    a0, a1 = np.uint64(node_a[e, 0]), np.uint64(node_a[e, 1])
-    b0, b1 = np.uint64(node_b[e, 0]), np.uint64(node_b[e, 1])
-    nx, ny = normal[e, 0], normal[e, 1]
-    tx, ty = tangent[e, 0], tangent[e, 1]
-    w = 0.5 * length[e]
-    inv_len = 0.0
-    if current_frame:
-        mx = length[e] * tx + 0.5 * (u[a1, 0] + u[b1, 0] - u[a0, 0] - u[b0, 0])
-        my = length[e] * ty + 0.5 * (u[a1, 1] + u[b1, 1] - u[a0, 1] - u[b0, 1])
-        side = nx * ty - ny * tx  # +1 when n = (t_y, -t_x)
-        inv_len = 1.0 / math.sqrt(mx * mx + my * my)
-        tx, ty = mx * inv_len, my * inv_len
-        nx, ny = side * ty, -side * tx
-    kn, ks = stiffness[e, 0], stiffness[e, 1]
-    row = law[e]
-    tn0, ts0, gI, gII = table[row, 0], table[row, 1], table[row, 2], table[row, 3]
-    full = True
-    opened = True
-    q = 0.0
-    for p in range(2):
-        k = e2 + np.uint64(p)
-        a, b = (a0, b0) if p == 0 else (a1, b1)
-        jx = u[b, 0] - u[a, 0]
-        jy = u[b, 1] - u[a, 1]
-        new_n = jx * nx + jy * ny
-        new_s = jx * tx + jy * ty
-        before = damage[k]
-        after = before
-        # The ratio's divisions only where the division-free test says it may exceed 1.
-        ratio = initiation_ratio(new_n, new_s, kn, ks, tn0, ts0) if beyond_strength(
-            new_n, new_s, kn, ks, tn0, ts0) else 0.0
-        if ratio > 1.0:
-            after = damage_from_ratio(new_n, new_s, ratio, before, kn, ks, gI, gII)
-            if before == 0.0 and after > 0.0:
-                init_mode[k] = 0 if kn * max(new_n, 0.0) / tn0 >= ks * abs(new_s) / ts0 else 1
-            if after > before:
-                if owned[e]:
-                    old_n = max(old[p + p], 0.0)
-                    old_s = old[p + p + 1]
-                    cur_n = max(new_n, 0.0)
-                    psi0 = 0.25 * (kn * (old_n * old_n + cur_n * cur_n) + ks * (old_s * old_s + new_s * new_s))
-                    dissipated += w * psi0 * (after - before)
-                damage[k] = after
-        dn[k], ds[k] = new_n, new_s
-        full = full and after >= 1.0
-        opened = opened and new_n >= 0.0
-        tn = normal_scalar(new_n, after, kn) * w
-        ts = shear_scalar(new_s, after, ks) * w
-        point_force[k, 0] = tn * nx + ts * tx
-        point_force[k, 1] = tn * ny + ts * ty
-        if current_frame:
-            open_n = kn * (1.0 - after) if new_n > 0.0 else kn
-            q += w * new_n * new_s * (ks * (1.0 - after) - open_n)
-    q *= 0.5 * inv_len
-    couple[e, 0] = q * nx
-    couple[e, 1] = q * ny
-    return dissipated, full and not was_full, full and opened
+#: Runs of fewer consecutive edges than this go edge by edge, with the full law.
+SHORT_RUN = 16
 
 
 @njit(**FAST)
@@ -310,7 +253,11 @@ def _edge_jumps(u, node_a, node_b, first, count, jump):
         jump[5, j] = 0.5 * (u[a1, 1] + u[b1, 1] - u[a0, 1] - u[b0, 1])
 
 
-@njit(**FAST)
+_F8 = "float64[::1]"
+
+
+@vectorised(f"void(int64, int64, {_F8}, {_F8}, {_F8}, boolean, {_F8}, int8[::1], UniTuple(float64, 4), {_F8}, "
+            f"{_F8}, {_F8}, {_F8}, {_F8}, {', '.join([_F8] * 6)}, boolean[::1])")
 def _elastic_edges(first, count, normal, tangent, length, current_frame, stiffness, law, strengths, damage, dn, ds,
                    point_force, couple, jx0, jy0, jx1, jy1, hx, hy, hard):
     """The forces and separations of :func:`cohesive_forces` for edges first .. first + count - 1
@@ -401,8 +348,9 @@ def cohesive_forces(u, active, node_a, node_b, normal, tangent, length, current_
 
     The listed edges go in blocks of consecutive ids. Each block's separations and forces are
     first computed at the present damage by one vectorised loop (:func:`_elastic_edges`); the
-    edges it finds beyond strength at a point, or fully damaged, are then redone one by one in
-    full (:func:`_edge_law`). Every value is formed by the same operations either way, so the
+    edges it finds beyond strength at a point, or fully damaged, are then redone one by one
+    with the full law. A run of fewer than ``SHORT_RUN`` consecutive edges goes edge by edge
+    with the full law. Every value is formed by the same operations either way, so the
     results are those of an edge-by-edge pass to the bit.
     """
     dissipated = 0.0
@@ -424,22 +372,86 @@ def cohesive_forces(u, active, node_a, node_b, normal, tangent, length, current_
         count = 1
         while i + count < n and count < EDGE_BLOCK and active[i + count] == first + count:
             count += 1
-        _edge_jumps(u, node_a, node_b, first, count, scratch)
-        _elastic_edges(first, count, flat_n, flat_t, length, current_frame, flat_k, law, strengths, damage, dn, ds,
-                       flat_force, flat_couple, jx0, jy0, jx1, jy1, hx, hy, hard)
+        # A run of a few edges goes edge by edge: the vectorised loop's set-up would cost more.
+        blocked = count >= SHORT_RUN
+        if blocked:
+            _edge_jumps(u, node_a, node_b, first, count, scratch)
+            _elastic_edges(np.int64(first), np.int64(count), flat_n, flat_t, length, current_frame, flat_k, law,
+                           strengths, damage, dn, ds, flat_force, flat_couple, jx0, jy0, jx1, jy1, hx, hy, hard)
         for j in range(count):
-            if hard[j]:
-                old = (jx0[j], jy0[j], jx1[j], jy1[j])
-                e = np.uint64(first + j)
-                dissipated, now_full, now_released = _edge_law(
-                    dissipated, e, u, node_a, node_b, normal, tangent, length, current_frame, stiffness, law, table,
-                    damage, old, dn, ds, owned, init_mode, point_force, couple)
-                if now_full:
-                    events[0, became_full] = e
-                    became_full += 1
-                if now_released:
-                    events[1, released] = e
-                    released += 1
+            if blocked and not hard[j]:
+                continue
+            # The edge's full law: separations, damage, dissipation, forces (written here, not in
+            # a function, which would pay reference counting for its array arguments per edge).
+            e = np.uint64(first + j)
+            e2 = e + e  # point 2 e
+            if blocked:
+                old = (jx0[j], jy0[j], jx1[j], jy1[j])  # the separations before _elastic_edges stored the new ones
+            else:
+                old = (dn[e2], ds[e2], dn[e2 + U1], ds[e2 + U1])
+            was_full = damage[e2] >= 1.0 and damage[e2 + U1] >= 1.0
+            a0, a1 = np.uint64(node_a[e, 0]), np.uint64(node_a[e, 1])
+            b0, b1 = np.uint64(node_b[e, 0]), np.uint64(node_b[e, 1])
+            nx, ny = normal[e, 0], normal[e, 1]
+            tx, ty = tangent[e, 0], tangent[e, 1]
+            w = 0.5 * length[e]
+            inv_len = 0.0
+            if current_frame:
+                mx = length[e] * tx + 0.5 * (u[a1, 0] + u[b1, 0] - u[a0, 0] - u[b0, 0])
+                my = length[e] * ty + 0.5 * (u[a1, 1] + u[b1, 1] - u[a0, 1] - u[b0, 1])
+                side = nx * ty - ny * tx  # +1 when n = (t_y, -t_x)
+                inv_len = 1.0 / math.sqrt(mx * mx + my * my)
+                tx, ty = mx * inv_len, my * inv_len
+                nx, ny = side * ty, -side * tx
+            kn, ks = stiffness[e, 0], stiffness[e, 1]
+            row = law[e]
+            tn0, ts0, gI, gII = table[row, 0], table[row, 1], table[row, 2], table[row, 3]
+            full = True
+            opened = True
+            q = 0.0
+            for p in range(2):
+                k = e2 + np.uint64(p)
+                a, b = (a0, b0) if p == 0 else (a1, b1)
+                jx = u[b, 0] - u[a, 0]
+                jy = u[b, 1] - u[a, 1]
+                new_n = jx * nx + jy * ny
+                new_s = jx * tx + jy * ty
+                before = damage[k]
+                after = before
+                # The ratio's divisions only where the division-free test says it may exceed 1.
+                ratio = initiation_ratio(new_n, new_s, kn, ks, tn0, ts0) if beyond_strength(
+                    new_n, new_s, kn, ks, tn0, ts0) else 0.0
+                if ratio > 1.0:
+                    after = damage_from_ratio(new_n, new_s, ratio, before, kn, ks, gI, gII)
+                    if before == 0.0 and after > 0.0:
+                        init_mode[k] = 0 if kn * max(new_n, 0.0) / tn0 >= ks * abs(new_s) / ts0 else 1
+                    if after > before:
+                        if owned[e]:
+                            old_n = max(old[p + p], 0.0)
+                            old_s = old[p + p + 1]
+                            cur_n = max(new_n, 0.0)
+                            psi0 = 0.25 * (kn * (old_n * old_n + cur_n * cur_n) + ks * (old_s * old_s + new_s * new_s))
+                            dissipated += w * psi0 * (after - before)
+                        damage[k] = after
+                dn[k], ds[k] = new_n, new_s
+                full = full and after >= 1.0
+                opened = opened and new_n >= 0.0
+                tn = normal_scalar(new_n, after, kn) * w
+                ts = shear_scalar(new_s, after, ks) * w
+                point_force[k, 0] = tn * nx + ts * tx
+                point_force[k, 1] = tn * ny + ts * ty
+                if current_frame:
+                    open_n = kn * (1.0 - after) if new_n > 0.0 else kn
+                    q += w * new_n * new_s * (ks * (1.0 - after) - open_n)
+            q *= 0.5 * inv_len
+            couple[e, 0] = q * nx
+            couple[e, 1] = q * ny
+            if full and not was_full:
+                events[0, became_full] = e
+                became_full += 1
+            if full and opened:
+                events[1, released] = e
+                released += 1
         i += count
     return dissipated, became_full, released
 
