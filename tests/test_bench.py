@@ -55,7 +55,7 @@ def test_the_kernel_timings_script_runs_on_the_current_kernels():
 
     r = subprocess.run([sys.executable, "-m", "pfdem.bench.kernels"], capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
-    for line in ("edge pass", "cell pass", "fused cell", "drift+kick"):
+    for line in ("edge pass", "broken", "cell pass", "fused cell", "drift+kick"):
         assert line in r.stdout and "ns per" in r.stdout
 
 

@@ -5,8 +5,10 @@
 Builds the mesh and the model (serial), then times the cohesive edge pass, the cell pass
 (bulk plus the gather of the edges' point forces), the fused cell pass the time loop runs
 (the same plus the kick and the drift of its nodes), the separate drift + kick, and a force-array
-allocation (median of 10 calls each, after a warm-up), at small random displacements
-(every edge below initiation, as ahead of a crack) and in ns per cell or edge.
+allocation (median and fastest of 15 calls each, after a warm-up), at small random displacements
+(every edge below initiation, as ahead of a crack) and in ns per cell or edge. The edge pass
+is timed again with every edge fully damaged (each takes the full law, as in a shattered
+specimen). On a noisy machine the fastest call is the steadier figure.
 """
 
 from __future__ import annotations
@@ -17,14 +19,20 @@ import time
 import numpy as np
 
 
-def median_s(fn, n: int = 10) -> float:
+def timed(fn, n: int = 15) -> tuple[float, float]:
+    """(median, fastest) seconds of n calls of fn, after one warm-up call."""
     fn()
     times = []
     for _ in range(n):
         t0 = time.perf_counter()
         fn()
         times.append(time.perf_counter() - t0)
-    return float(np.median(times))
+    return float(np.median(times)), float(np.min(times))
+
+
+def report(name: str, seconds: tuple[float, float], count: int, per: str) -> None:
+    median, fastest = seconds
+    print(f"{name:<12}{1e3 * median:8.2f} ms  {1e9 * median / count:6.1f} ns per {per} (fastest {1e9 * fastest / count:.1f})")
 
 
 def main() -> None:
@@ -50,27 +58,30 @@ def main() -> None:
     ncell = len(m.bulk_cells)
     print(f"cells {ncell}, cohesive edges {m.ncoh}, nodes {m.nnodes}")
     if m.ncoh:
-        damage = m.damage.copy()
-        edges = median_s(lambda: kernels.cohesive_forces(
-            u, m.edges_now, m.nodeA, m.nodeB, m.coh_n, m.coh_t, m.coh_length, m.corotational, m.coh_stiffness,
-            m.coh_law, m.law_table, damage, m.dn, m.ds, m.coh_owned, m.init_mode, m.point_force, m.couple, m.events))
-        print(f"edge pass   {1e3 * edges:8.2f} ms  {1e9 * edges / m.ncoh:6.1f} ns per edge")
-        cells = median_s(lambda: kernels.cell_forces(u, m.cells_now, m.grad, m.area, m.lam, m.mu, m.corotational,
-                                                     m.slot, m.side, m.point_force, m.couple, f))
+        def edge_pass(damage):
+            return lambda: kernels.cohesive_forces(
+                u, m.edges_now, m.nodeA, m.nodeB, m.coh_n, m.coh_t, m.coh_length, m.corotational, m.coh_stiffness,
+                m.coh_law, m.law_table, damage, m.dn, m.ds, m.coh_owned, m.init_mode, m.point_force, m.couple,
+                m.events)
+
+        report("edge pass", timed(edge_pass(m.damage.copy())), m.ncoh, "edge")
+        report("  broken", timed(edge_pass(np.ones_like(m.damage))), m.ncoh, "edge")
+        cells = timed(lambda: kernels.cell_forces(u, m.cells_now, m.grad, m.area, m.lam, m.mu, m.corotational,
+                                                  m.slot, m.side, m.point_force, m.couple, f))
     else:
-        cells = median_s(lambda: kernels.bulk_forces(u, m.cell_nodes, m.cells_now, m.grad, m.area, m.lam, m.mu,
-                                                     m.corotational, f))
-    print(f"cell pass   {1e3 * cells:8.2f} ms  {1e9 * cells / ncell:6.1f} ns per cell")
+        cells = timed(lambda: kernels.bulk_forces(u, m.cell_nodes, m.cells_now, m.grad, m.area, m.lam, m.mu,
+                                                  m.corotational, f))
+    report("cell pass", cells, ncell, "cell")
     if m.ncoh:
         flags = np.zeros(len(m.cell_nodes), bool)
-        fused = median_s(lambda: kernels.cell_step(u, v, vn, inv, m.cells_now, m.grad, m.area, m.lam, m.mu,
-                                                   m.corotational, m.slot, m.side, m.point_force, m.couple, flags,
-                                                   f, 1e-12, False, True))
-        print(f"fused cell  {1e3 * fused:8.2f} ms  {1e9 * fused / ncell:6.1f} ns per cell (bulk + kick + drift)")
-    nodes = median_s(lambda: (kernels.drift(m.advanced, u, v, du, 1e-12),
-                              kernels.kick(m.advanced, f, inv, v, vn, 1e-12)))
-    print(f"drift+kick  {1e3 * nodes:8.2f} ms  {1e9 * nodes / len(m.advanced):6.1f} ns per node")
-    print(f"zeros       {1e3 * median_s(lambda: np.zeros((m.nnodes, 2))):8.2f} ms")
+        fused = timed(lambda: kernels.cell_step(u, v, vn, inv, m.cells_now, m.grad, m.area, m.lam, m.mu,
+                                                m.corotational, m.slot, m.side, m.point_force, m.couple, flags,
+                                                f, 1e-12, False, True))
+        report("fused cell", fused, ncell, "cell")
+    nodes = timed(lambda: (kernels.drift(m.advanced, u, v, du, 1e-12),
+                           kernels.kick(m.advanced, f, inv, v, vn, 1e-12)))
+    report("drift+kick", nodes, len(m.advanced), "node")
+    print(f"zeros       {1e3 * timed(lambda: np.zeros((m.nnodes, 2)))[0]:8.2f} ms")
 
 
 if __name__ == "__main__":
