@@ -206,6 +206,11 @@ def mixed_edges(rng, ne):
     # openings around the initiation opening t0 / K ~ 1e-8 m, from a tenth to five times it
     u = rng.normal(size=(4 * ne, 2)) * 1e-8 * rng.uniform(0.1, 5.0, (4 * ne, 1))
     u[np.repeat(rng.random(ne) < 0.05, 4)] *= 1e3  # past the final opening 2 G_c / t_0 ~ 5e-6 m
+    # and a common motion of each point's two nodes, much larger than the jumps: the edges' current
+    # frames turn while most stay below strength (the vectorised loop's frame update)
+    common = rng.normal(size=(ne, 2, 2)) * 1e-5
+    u[node_a] += common
+    u[node_b] += common
     damage = np.where(rng.random(2 * ne) < 0.5, 0.0, rng.random(2 * ne))
     damage[rng.random(2 * ne) < 0.2] = 1.0
     full_edges = rng.random(ne) < 0.1

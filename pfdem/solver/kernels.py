@@ -346,6 +346,10 @@ def cohesive_forces(u, active, node_a, node_b, normal, tangent, length, current_
     ``events[1]`` (each of length >= the number of listed edges). When a point's damage first starts,
     ``init_mode`` records which MAXS term reached 1: 0 tensile, 1 shear.
 
+    ``normal``, ``tangent``, ``length``, ``stiffness``, ``damage``, ``dn``, ``ds``, ``point_force`` and
+    ``couple`` must be writable, C-ordered float64 arrays and ``law`` int8, as the model keeps
+    them: the vectorised loop is compiled for those types only.
+
     The listed edges go in blocks of consecutive ids. Each block's separations and forces are
     first computed at the present damage by one vectorised loop (:func:`_elastic_edges`); the
     edges it finds beyond strength at a point, or fully damaged, are then redone one by one
