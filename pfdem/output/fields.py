@@ -41,6 +41,9 @@ class FieldWriter:
                 self._rows(f"cohesive/{k}", v, 1, edge=True)
         self.cell_static, self.edge_static = list(cell_static), list(edge_static or {})
         self.frames: list[tuple[float, dict, dict]] = []
+        # Each frame's XDMF text per grid, made once: the index is rewritten whole after every
+        # frame, and re-making every frame's text each time made a long run's output quadratic.
+        self._grid_texts: dict[str, list[bytes]] = {"bulk": [], "cohesive": []}
         self.f.flush()
 
     def _rows(self, name: str, data: np.ndarray, per: int, edge: bool = False):
@@ -99,20 +102,21 @@ class FieldWriter:
         return text + "      </Grid>\n"
 
     def _write_xdmf(self) -> None:
-        parts = ['<?xml version="1.0"?>\n<Xdmf Version="3.0">\n  <Domain>\n']
+        parts = [b'<?xml version="1.0"?>\n<Xdmf Version="3.0">\n  <Domain>\n']
         # meshio's TimeSeriesReader reads the last temporal collection: bulk goes last.
         grids = [("bulk", 3, self.total, self.cell_static)]
         if self.has_edges:
             grids.insert(0, ("cohesive", 2, self.etotal, self.edge_static))
         for name, per, rows, static in grids:
-            parts.append(f'    <Grid Name="{name}" GridType="Collection" CollectionType="Temporal">\n')
-            for k, frame in enumerate(self.frames):
-                t = frame[0]
-                node_f = frame[1] if name == "bulk" else {}
-                cell_f = frame[2] if name == "bulk" else frame[3]
-                parts.append(self._grid(name, t, k, per, rows, node_f, cell_f, static))
-            parts.append("    </Grid>\n")
-        parts.append("  </Domain>\n</Xdmf>\n")
+            texts = self._grid_texts[name]
+            for k in range(len(texts), len(self.frames)):  # the frames not yet made into text
+                t, node_f, bulk_f, edge_f = self.frames[k]
+                texts.append(self._grid(name, t, k, per, rows, node_f if name == "bulk" else {},
+                                        bulk_f if name == "bulk" else edge_f, static).encode())
+            parts.append(f'    <Grid Name="{name}" GridType="Collection" CollectionType="Temporal">\n'.encode())
+            parts.extend(texts)
+            parts.append(b"    </Grid>\n")
+        parts.append(b"  </Domain>\n</Xdmf>\n")
         tmp = self.xdmf.with_suffix(".xdmf.tmp")
-        tmp.write_text("".join(parts))
+        tmp.write_bytes(b"".join(parts))
         os.replace(tmp, self.xdmf)
