@@ -237,6 +237,33 @@ EDGE_BLOCK = 512
 SHORT_RUN = 16
 
 
+@njit(inline="always", **FAST)
+def _current_frame(length, nx, ny, tx, ty, hx, hy):
+    """An edge's current frame from its reference one and h, half the change of its mid-line:
+    m = L t_0 + h, t = m / |m|, n turned from t as n_0 from t_0. Returns (n, t, 1 / |m|)."""
+    mx = length * tx + hx
+    my = length * ty + hy
+    side = nx * ty - ny * tx  # +1 when n = (t_y, -t_x)
+    inv_len = 1.0 / math.sqrt(mx * mx + my * my)
+    tx, ty = mx * inv_len, my * inv_len
+    return side * ty, -side * tx, tx, ty, inv_len
+
+
+@njit(inline="always", **FAST)
+def _point_force(d_n, d_s, damage, kn, ks, w, nx, ny, tx, ty):
+    """The force of a point of weight w on its A node: T = w (t_n n + t_s t)."""
+    tn = normal_scalar(d_n, damage, kn) * w
+    ts = shear_scalar(d_s, damage, ks) * w
+    return tn * nx + ts * tx, tn * ny + ts * ty
+
+
+@njit(inline="always", **FAST)
+def _couple_share(d_n, d_s, damage, kn, ks, w):
+    """A point's share of Q |m| in :func:`cohesive_forces`: w d_n d_s (K_s (1 - D) - K_n (1 - D [d_n > 0]))."""
+    open_n = kn * (1.0 - damage) if d_n > 0.0 else kn
+    return w * d_n * d_s * (ks * (1.0 - damage) - open_n)
+
+
 @njit(**FAST)
 def _edge_jumps(u, node_a, node_b, first, count, jump):
     """Rows of ``jump`` for edges first .. first + count - 1: the jumps u_B - u_A at the two points
@@ -280,32 +307,19 @@ def _elastic_edges(first, count, normal, tangent, length, current_frame, stiffne
         w = 0.5 * length[e]
         inv_len = 0.0
         if current_frame:
-            mx = length[e] * tx + hx[jj]
-            my = length[e] * ty + hy[jj]
-            side = nx * ty - ny * tx
-            inv_len = 1.0 / math.sqrt(mx * mx + my * my)
-            tx, ty = mx * inv_len, my * inv_len
-            nx, ny = side * ty, -side * tx
+            nx, ny, tx, ty, inv_len = _current_frame(length[e], nx, ny, tx, ty, hx[jj], hy[jj])
         kn, ks = stiffness[e2], stiffness[e2 + U1]
         n0 = jx0[jj] * nx + jy0[jj] * ny
         s0 = jx0[jj] * tx + jy0[jj] * ty
         n1 = jx1[jj] * nx + jy1[jj] * ny
         s1 = jx1[jj] * tx + jy1[jj] * ty
         d0, d1 = damage[e2], damage[e2 + U1]
-        tn = normal_scalar(n0, d0, kn) * w
-        ts = shear_scalar(s0, d0, ks) * w
-        point_force[e4] = tn * nx + ts * tx
-        point_force[e4 + U1] = tn * ny + ts * ty
-        tn = normal_scalar(n1, d1, kn) * w
-        ts = shear_scalar(s1, d1, ks) * w
-        point_force[e4 + U2] = tn * nx + ts * tx
-        point_force[e4 + U2 + U1] = tn * ny + ts * ty
+        point_force[e4], point_force[e4 + U1] = _point_force(n0, s0, d0, kn, ks, w, nx, ny, tx, ty)
+        point_force[e4 + U2], point_force[e4 + U2 + U1] = _point_force(n1, s1, d1, kn, ks, w, nx, ny, tx, ty)
         q = 0.0
         if current_frame:
-            open_n = kn * (1.0 - d0) if n0 > 0.0 else kn
-            q += w * n0 * s0 * (ks * (1.0 - d0) - open_n)
-            open_n = kn * (1.0 - d1) if n1 > 0.0 else kn
-            q += w * n1 * s1 * (ks * (1.0 - d1) - open_n)
+            q += _couple_share(n0, s0, d0, kn, ks, w)
+            q += _couple_share(n1, s1, d1, kn, ks, w)
         q *= 0.5 * inv_len
         couple[e2] = q * nx
         couple[e2 + U1] = q * ny
@@ -401,12 +415,9 @@ def cohesive_forces(u, active, node_a, node_b, normal, tangent, length, current_
             w = 0.5 * length[e]
             inv_len = 0.0
             if current_frame:
-                mx = length[e] * tx + 0.5 * (u[a1, 0] + u[b1, 0] - u[a0, 0] - u[b0, 0])
-                my = length[e] * ty + 0.5 * (u[a1, 1] + u[b1, 1] - u[a0, 1] - u[b0, 1])
-                side = nx * ty - ny * tx  # +1 when n = (t_y, -t_x)
-                inv_len = 1.0 / math.sqrt(mx * mx + my * my)
-                tx, ty = mx * inv_len, my * inv_len
-                nx, ny = side * ty, -side * tx
+                nx, ny, tx, ty, inv_len = _current_frame(
+                    length[e], nx, ny, tx, ty, 0.5 * (u[a1, 0] + u[b1, 0] - u[a0, 0] - u[b0, 0]),
+                    0.5 * (u[a1, 1] + u[b1, 1] - u[a0, 1] - u[b0, 1]))
             kn, ks = stiffness[e, 0], stiffness[e, 1]
             row = law[e]
             tn0, ts0, gI, gII = table[row, 0], table[row, 1], table[row, 2], table[row, 3]
@@ -440,13 +451,9 @@ def cohesive_forces(u, active, node_a, node_b, normal, tangent, length, current_
                 dn[k], ds[k] = new_n, new_s
                 full = full and after >= 1.0
                 opened = opened and new_n >= 0.0
-                tn = normal_scalar(new_n, after, kn) * w
-                ts = shear_scalar(new_s, after, ks) * w
-                point_force[k, 0] = tn * nx + ts * tx
-                point_force[k, 1] = tn * ny + ts * ty
+                point_force[k, 0], point_force[k, 1] = _point_force(new_n, new_s, after, kn, ks, w, nx, ny, tx, ty)
                 if current_frame:
-                    open_n = kn * (1.0 - after) if new_n > 0.0 else kn
-                    q += w * new_n * new_s * (ks * (1.0 - after) - open_n)
+                    q += _couple_share(new_n, new_s, after, kn, ks, w)
             q *= 0.5 * inv_len
             couple[e, 0] = q * nx
             couple[e, 1] = q * ny
