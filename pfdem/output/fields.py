@@ -40,7 +40,7 @@ class FieldWriter:
             for k, v in (edge_static or {}).items():
                 self._rows(f"cohesive/{k}", v, 1, edge=True)
         self.cell_static, self.edge_static = list(cell_static), list(edge_static or {})
-        self.frames: list[tuple[float, dict, dict]] = []
+        self.frames: list[tuple[float, dict, dict, dict]] = []  # time, node, cell and edge field shapes
         # Each frame's XDMF text per grid, made once: the index is rewritten whole after every
         # frame, and re-making every frame's text each time made a long run's output quadratic.
         self._grid_texts: dict[str, list[bytes]] = {"bulk": [], "cohesive": []}
