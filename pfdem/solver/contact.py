@@ -154,6 +154,8 @@ class Contact:
         self.u_built = None
         self.layer = None  # the surface layer of the last build (sorted local cells)
         self.new_faces = []  # cells whose free-edge mask changed since the last search
+        self.masks_changed = True  # a mask here changed since the last exchange (the first is due)
+        self.move = 0.0  # how far a layer node has moved since the build, at the last check
         # The cells around each vertex (CSR), for the surface layer of a rebuild.
         verts = part.cell_vertices.ravel()
         order = np.argsort(verts, kind="stable")
@@ -219,7 +221,9 @@ class Contact:
         before = self.mask[cells].copy()
         for side in range(2):
             np.bitwise_or.at(self.mask, m.coh_cells[edges, side], np.left_shift(1, self.coh_sides[edges, side].astype(np.int64)))
-        self.new_faces.append(cells[self.mask[cells] != before])
+        changed = cells[self.mask[cells] != before]
+        self.new_faces.append(changed)
+        self.masks_changed |= len(changed) > 0
 
     def released(self, edges: np.ndarray) -> None:
         """These edges left the cohesive kernel: contact now holds their two cells apart."""
@@ -232,24 +236,41 @@ class Contact:
         self.on = total > 0
 
     # ----------------------------------------------------------------- search
-    def update(self, u) -> None:
-        """Refresh the ghost masks and keep the candidate list complete: rebuilt when a node of
-        the surface layer may have moved half the margin since the last build, extended by the
-        pairs of the cells that join the layer when new faces appear."""
-        if self.sf is not None:
+    def local_needs(self, u) -> tuple[bool, bool]:
+        """This rank's share of the step's search decisions, with no communication: whether its
+        list must be rebuilt (no list yet, or a node of the surface layer may have moved half the
+        margin since the build; each cell's move is left in ``moved`` for the force kernel), and
+        whether one of its free-edge masks changed since the last exchange."""
+        if self.layer is None:
+            return True, self.masks_changed
+        self.move = search.largest_move(u, self.u_built, self.contact_nodes, self.moved)
+        return self.move > 0.5 * self.margin, self.masks_changed
+
+    def update(self, u, rebuild: bool | None = None, masks_changed: bool | None = None) -> None:
+        """Keep the candidate list complete: rebuilt when ``rebuild``, else extended by the pairs
+        of the cells that join the surface layer when new faces appear; ghost cells first take
+        their owners' masks when ``masks_changed``.
+
+        Called with the two decisions reduced over the ranks (any rank's, see
+        :meth:`local_needs`), every rank rebuilds at the same steps and the masks travel only on
+        steps after one changed somewhere. Called with u alone, it decides from this rank's
+        needs and exchanges the masks. Any rebuild gives the same forces: a complete list gives
+        the same forces whatever else it holds (pairs apart add nothing, and every node sums
+        its contact forces in pair-key order)."""
+        if rebuild is None:
+            rebuild, _ = self.local_needs(u)
+            masks_changed = True
+        if self.sf is not None and masks_changed:
             ghosts = self.ghost_cells
             before = self.mask[ghosts].copy()
             self._exchange_masks()
             self.new_faces.append(ghosts[self.mask[ghosts] != before])
-        if self.layer is None:
-            self._rebuild(u)
-            return
-        move = search.largest_move(u, self.u_built, self.contact_nodes, self.moved)
-        if move > 0.5 * self.margin:
+        self.masks_changed = False
+        if rebuild:
             self._rebuild(u)
         elif any(len(c) for c in self.new_faces):
             if self.extend_on_new_faces:
-                self._extend(u, move)
+                self._extend(u, self.move)
             else:
                 self._rebuild(u)
         self.new_faces = []

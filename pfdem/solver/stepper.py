@@ -21,10 +21,12 @@ over all ranks once. Energies (J per m of thickness):
 * balance_error = (W - K - U - C - D) / max(W, tiny) (with an initial velocity, as in the
   tests, its kinetic energy K_0 joins W: (W + K_0 - K - U - C - D) / (W + K_0)).
 
-Each step makes one ghost exchange (u) and, for the JWL load, one reduction (the
-borehole area); with contact, one reduction until the first edge is released and one
-exchange of the free-edge masks after it; energies and gauges reduce only when a
-history row is due. A serial run makes no MPI call in the time loop.
+Each step makes one ghost exchange (u) and, for the JWL load or with contact, one
+reduction of three integers: the borehole area and contact's search decisions, so that
+every rank rebuilds its candidate list at the same steps and the free-edge masks travel
+only after one changed (Simulation.step_reduction). Until the first edge is fully damaged,
+contact adds one reduction per step (whether to switch on). Energies and gauges reduce
+only when a history row is due. A serial run makes no MPI call in the time loop.
 """
 
 from __future__ import annotations
@@ -232,10 +234,11 @@ class Simulation:
         clock["load"] += time.perf_counter() - t0
         return f_int, wall, p, dissipated
 
-    def update_contact(self, u) -> None:
-        """Contact's candidate list, kept current; a new list's cells join the active set."""
+    def update_contact(self, u, *needs) -> None:
+        """Contact's candidate list, kept current; a new list's cells join the active set.
+        ``needs``: the search decisions of :meth:`step_reduction` (none: this rank's own)."""
         before = self.contact.version
-        self.contact.update(u)
+        self.contact.update(u, *needs)
         if self.active.on and self.contact.version != before:
             self.active.sources(np.concatenate([self.contact.pair_a, self.contact.pair_b]))
 
@@ -247,10 +250,23 @@ class Simulation:
             q = self.comm.allreduce(q, op=MPI.SUM)
         return float(q) * self.area_unit
 
-    def volume_ratio(self, u) -> float:
-        if not self.load.uses_volume:
-            return 1.0
-        return self.hole_area(u) / self.area0
+    def step_reduction(self, u, contact_needs=None):
+        """The step's one reduction: the borehole's area (a JWL load) and contact's two search
+        decisions (rebuild, exchange the masks: each rank's, or-ed), in one Allreduce of three
+        int64 (an exact sum, as :meth:`hole_area`). Returns the volume ratio A / A0 (1 without a
+        JWL load) and the decisions (None without contact). A serial run, or one with neither,
+        makes no call."""
+        uses_volume = self.load.uses_volume
+        units = self.model.borehole_area_units(u, self.scene.geometry.center, self.area_unit) if uses_volume else 0
+        if self.comm.size > 1 and (uses_volume or contact_needs is not None):
+            rebuild, masks = contact_needs if contact_needs is not None else (False, False)
+            buf = np.array([units, rebuild, masks], np.int64)
+            self.comm.Allreduce(MPI.IN_PLACE, buf, op=MPI.SUM)
+            units = int(buf[0])
+            if contact_needs is not None:
+                contact_needs = (bool(buf[1]), bool(buf[2]))
+        ratio = float(units) * self.area_unit / self.area0 if uses_volume else 1.0
+        return ratio, contact_needs
 
     def bound_omega(self, with_contact: bool) -> float:
         """omega_max over all ranks (collective): the Gershgorin bound of the bulk and the cohesive
@@ -366,14 +382,15 @@ class Simulation:
                 self.active.update(u, v_half)
                 t2 = time.perf_counter()
                 clock["active"] += t2 - t_x
-                if contact.on:
-                    self.update_contact(u)
+                needs = contact.local_needs(u) if contact.on else None
                 t3 = time.perf_counter()
-                ratio = self.volume_ratio(u)
+                ratio, needs = self.step_reduction(u, needs)
                 t4 = time.perf_counter()
+                if contact.on:
+                    self.update_contact(u, *needs)
                 clock["drift"] += t1 - t0
                 clock["exchange"] += t_x - t1
-                clock["search"] += t3 - t2
+                clock["search"] += t3 - t2 + time.perf_counter() - t4
                 clock["load"] += t4 - t3
                 wall_old = wall
                 f, wall, p, dissipated = self.forces(u, t, ratio, fused)
