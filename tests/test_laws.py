@@ -291,6 +291,40 @@ def test_the_separating_gap_is_a_lower_bound_on_the_distance_between_the_triangl
     assert separating_gap(x, a, b) == 0.0
 
 
+def test_the_kernels_pair_evaluation_is_the_separating_test_then_the_clipping():
+    """contact.pair_geometry, which the contact kernel calls for every pair whose boxes meet, gives
+    separating_gap's gap and, where no side separates, overlap's area, gradient and centroid, to
+    the last bit: it clips with the cross products its separating-axis test computed, side by
+    side as far as the test went. Random pairs, neighbours sharing a side, and a nudged copy of
+    a shared side (touching to within rounding)."""
+    from pfdem.laws.contact import overlap, pair_geometry, separating_gap
+
+    rng = np.random.default_rng(33)
+    a, b = np.arange(3), np.arange(3, 6)
+    grad, cen, acc = np.zeros((6, 2)), np.zeros(2), np.zeros(3)
+    ref_grad, ref_cen = np.zeros((6, 2)), np.zeros(2)
+    clipped = 0
+    for k in range(600):
+        x = rng.random((6, 2))
+        if k % 3 == 1:  # neighbours sharing a side, as cells of a mesh do
+            x[3], x[4] = x[1], x[0]
+        if k % 3 == 2:  # the shared side moved by a few ulps, as nodes of broken edges are
+            x[3], x[4] = x[1] * (1 + 4e-16 * rng.normal()), x[0] * (1 - 4e-16 * rng.normal())
+        for tri in (x[:3], x[3:]):
+            if np.cross(tri[1] - tri[0], tri[2] - tri[0]) < 0:
+                tri[[1, 2]] = tri[[2, 1]]
+        cen[:] = ref_cen[:] = 0.0
+        gap, area = pair_geometry(*x.ravel(), grad, cen, acc)
+        assert gap == separating_gap(x, a, b)
+        if gap >= 0.0:
+            assert area == 0.0
+            continue
+        clipped += 1
+        assert area == overlap(x, a, b, ref_grad, ref_cen)
+        assert np.array_equal(grad, ref_grad) and np.array_equal(cen, ref_cen)
+    assert clipped > 150
+
+
 def test_the_division_free_screen_never_hides_a_ratio_above_one():
     """cohesive.beyond_strength (K_n <d_n> > t_n0 or K_s |d_s| > t_s0) is False only where the
     MAXS ratio is <= 1, to the last bit: random separations, and ones within a few ulps of

@@ -23,6 +23,11 @@ lie inside the other:
 The six forces sum to zero, and A is unchanged by a rigid motion of both triangles, so
 linear and angular momentum are kept.
 
+Both the separating-axis test that rejects most pairs and the clipping read the same
+18 numbers: the cross products cross(q - p, v - p) of each triangle's sides p->q with the
+other's vertices v. :func:`pair_geometry` computes them once, side by side as far as the
+test goes, and clips with them.
+
 Friction (Coulomb, coefficient mu) acts at the intersection's centroid, along the
 tangent t of the normal force F_n on a. It opposes the slip rate of a against b there,
 s = t . (du_a(c) - du_b(c)) / dt (barycentric interpolation):
@@ -40,27 +45,51 @@ from numba import njit
 
 
 @njit(cache=True, inline="always")
-def clip(ax, ay, bx, by, c0x, c0y, c1x, c1y, c2x, c2y, second):
-    """The parameter range [s0, s1] of segment a->b inside the ccw triangle (c0, c1, c2)
-    (Cyrus-Beck against its three sides); s0 >= s1 when the segment misses it. Points on a side
-    count as inside. A segment lying along one of the triangle's sides is inside only if it
-    runs the same way (both triangles on the same side of that line) and it belongs to the
+def side_crosses(px, py, qx, qy, v0x, v0y, v1x, v1y, v2x, v2y):
+    """cross(q - p, v - p) for the three vertices v of the other triangle: > 0 strictly inside
+    the line of side p->q of a ccw triangle, 0 on it, < 0 outside. Both the separating-axis
+    test and the clipping read these 18 numbers of a pair (each triangle's 3 sides against
+    the other's 3 vertices), so each is computed once."""
+    ex, ey = qx - px, qy - py
+    return (ex * (v0y - py) - ey * (v0x - px), ex * (v1y - py) - ey * (v1x - px),
+            ex * (v2y - py) - ey * (v2x - px))
+
+
+@njit(cache=True, inline="always")
+def side_gap(c, px, py, qx, qy):
+    """A side p->q separates when no vertex of the other triangle lies strictly inside its line
+    (every cross c <= 0); its gap is then g = min_v -c_v / |q - p| >= 0, the distance from
+    that line to the other triangle. Returns -1 when the side does not separate. A side of
+    zero length "separates" with gap 0 (every cross product is 0)."""
+    if c[0] > 0.0 or c[1] > 0.0 or c[2] > 0.0:
+        return -1.0
+    least = min(math.inf, -c[0])
+    least = min(least, -c[1])
+    least = min(least, -c[2])
+    ex, ey = qx - px, qy - py
+    length = math.sqrt(ex * ex + ey * ey)
+    return least / length if length > 0.0 else 0.0
+
+
+@njit(cache=True, inline="always")
+def clip(fa0, fb0, fa1, fb1, fa2, fb2, e, sx, sy, second):
+    """The parameter range [s0, s1] of a segment a->b (direction (sx, sy)) inside a ccw
+    triangle (Cyrus-Beck against its three sides k, with side vectors e = (e_0x, e_0y, e_1x,
+    ...) and the crosses fa_k, fb_k of a and b against them); s0 >= s1 when the segment misses it. Points on a
+    side count as inside. A segment lying along one of the triangle's sides is inside only if
+    it runs the same way (both triangles on the same side of that line) and it belongs to the
     first triangle (``second`` False): where two sides coincide, the overlap's boundary takes
     the segment once, and two triangles that only touch along it take it from neither."""
     s0, s1 = 0.0, 1.0
     for k in range(3):
         if k == 0:
-            px, py, qx, qy = c0x, c0y, c1x, c1y
+            fa, fb, ex, ey = fa0, fb0, e[0], e[1]
         elif k == 1:
-            px, py, qx, qy = c1x, c1y, c2x, c2y
+            fa, fb, ex, ey = fa1, fb1, e[2], e[3]
         else:
-            px, py, qx, qy = c2x, c2y, c0x, c0y
-        # inside: cross(q - p, x - p) >= 0, with x = a + s (b - a)
-        ex, ey = qx - px, qy - py
-        fa = ex * (ay - py) - ey * (ax - px)
-        fb = ex * (by - py) - ey * (bx - px)
+            fa, fb, ex, ey = fa2, fb2, e[4], e[5]
         if fa == 0.0 and fb == 0.0:  # along this side
-            if second or ex * (bx - ax) + ey * (by - ay) <= 0.0:
+            if second or ex * sx + ey * sy <= 0.0:
                 return 1.0, 0.0
             continue
         if fa < 0.0 and fb < 0.0:
@@ -73,88 +102,145 @@ def clip(ax, ay, bx, by, c0x, c0y, c1x, c1y, c2x, c2y, second):
 
 
 @njit(cache=True, inline="always")
-def separating_gap(x, cn_a, cn_b):
-    """The separating-axis test on the six side normals of two ccw triangles, with its margin.
-
-    A side p->q of one triangle separates when the whole other triangle lies on or outside
-    its line: cross(q - p, v - p) <= 0 for its three vertices v. The first such side found
-    gives the gap g = min_v -cross(q - p, v - p) / |q - p| >= 0, the distance from that line
-    to the other triangle, and so a lower bound on the distance between the two (the first
-    triangle lies inside its own side's line). Returns -1 when no side separates: then the
-    triangles overlap with a positive area, or touch. A side of zero length "separates" with
-    gap 0 (every cross product is 0), as the plain test says."""
-    for side in range(2):
-        me = cn_a if side == 0 else cn_b
-        other = cn_b if side == 0 else cn_a
-        for k in range(3):
-            p, q = me[k], me[(k + 1) % 3]
-            ex, ey = x[q, 0] - x[p, 0], x[q, 1] - x[p, 1]
-            outside = True
-            least = math.inf
-            for j in range(3):
-                v = other[j]
-                cross = ex * (x[v, 1] - x[p, 1]) - ey * (x[v, 0] - x[p, 0])
-                if cross > 0.0:
-                    outside = False
-                    break
-                least = min(least, -cross)
-            if outside:
-                length = math.sqrt(ex * ex + ey * ey)
-                return least / length if length > 0.0 else 0.0
-    return -1.0
+def _boundary_part(ax, ay, bx, by, s0, s1, row, k, grad, acc):
+    """Add the part [s0, s1] of side k (a->b) of the triangle at ``row`` of grad to the
+    overlap's boundary: 1/2 (x0 y1 - x1 y0) to the area (acc[0]), the centroid's moments
+    (acc[1:3]), and n L int (1 - s) ds, n L int s ds to the gradient of its two nodes."""
+    ex, ey = bx - ax, by - ay
+    x0, y0 = ax + s0 * ex, ay + s0 * ey
+    x1, y1 = ax + s1 * ex, ay + s1 * ey
+    w = x0 * y1 - x1 * y0
+    acc[0] += 0.5 * w
+    acc[1] += (x0 + x1) * w
+    acc[2] += (y0 + y1) * w
+    # outward normal times length: (ey, -ex) for a ccw triangle
+    i_s = 0.5 * (s1 * s1 - s0 * s0)  # int s ds
+    i_q = (s1 - s0) - i_s  # int (1 - s) ds
+    grad[row + k, 0] += ey * i_q
+    grad[row + k, 1] += -ex * i_q
+    grad[row + (k + 1) % 3, 0] += ey * i_s
+    grad[row + (k + 1) % 3, 1] += -ex * i_s
 
 
 @njit(cache=True, inline="always")
-def counterclockwise(x, cn):
-    """Whether the triangle (nodes cn in x) has a positive signed area: the separating gap
-    bounds the distance only from the side of a ccw triangle (an inverted cell's does not)."""
-    a, b, c = cn[0], cn[1], cn[2]
-    return (x[b, 0] - x[a, 0]) * (x[c, 1] - x[a, 1]) - (x[b, 1] - x[a, 1]) * (x[c, 0] - x[a, 0]) > 0.0
+def _clipped_area(a0x, a0y, a1x, a1y, a2x, a2y, b0x, b0y, b1x, b1y, b2x, b2y, ca0, ca1, ca2, cb0, cb1, cb2,
+                  grad, cen, acc):
+    """The overlap area of triangles a and b from their crosses (ca_k: b's vertices against a's
+    side k, cb_k: a's against b's), its gradient (grad rows 0-2 a, 3-5 b) and centroid (cen):
+    the parts of each triangle's sides inside the other, a's first. Side a_k -> a_k+1 against
+    b's side m has the crosses cb_m[k], cb_m[k + 1]."""
+    for i in range(6):
+        grad[i, 0] = 0.0
+        grad[i, 1] = 0.0
+    acc[0] = acc[1] = acc[2] = 0.0
+    e = (b1x - b0x, b1y - b0y, b2x - b1x, b2y - b1y, b0x - b2x, b0y - b2y)  # b's sides
+    s0, s1 = clip(cb0[0], cb0[1], cb1[0], cb1[1], cb2[0], cb2[1], e, a1x - a0x, a1y - a0y, False)
+    if s1 > s0:
+        _boundary_part(a0x, a0y, a1x, a1y, s0, s1, 0, 0, grad, acc)
+    s0, s1 = clip(cb0[1], cb0[2], cb1[1], cb1[2], cb2[1], cb2[2], e, a2x - a1x, a2y - a1y, False)
+    if s1 > s0:
+        _boundary_part(a1x, a1y, a2x, a2y, s0, s1, 0, 1, grad, acc)
+    s0, s1 = clip(cb0[2], cb0[0], cb1[2], cb1[0], cb2[2], cb2[0], e, a0x - a2x, a0y - a2y, False)
+    if s1 > s0:
+        _boundary_part(a2x, a2y, a0x, a0y, s0, s1, 0, 2, grad, acc)
+    e = (a1x - a0x, a1y - a0y, a2x - a1x, a2y - a1y, a0x - a2x, a0y - a2y)  # a's sides
+    s0, s1 = clip(ca0[0], ca0[1], ca1[0], ca1[1], ca2[0], ca2[1], e, b1x - b0x, b1y - b0y, True)
+    if s1 > s0:
+        _boundary_part(b0x, b0y, b1x, b1y, s0, s1, 3, 0, grad, acc)
+    s0, s1 = clip(ca0[1], ca0[2], ca1[1], ca1[2], ca2[1], ca2[2], e, b2x - b1x, b2y - b1y, True)
+    if s1 > s0:
+        _boundary_part(b1x, b1y, b2x, b2y, s0, s1, 3, 1, grad, acc)
+    s0, s1 = clip(ca0[2], ca0[0], ca1[2], ca1[0], ca2[2], ca2[0], e, b0x - b2x, b0y - b2y, True)
+    if s1 > s0:
+        _boundary_part(b2x, b2y, b0x, b0y, s0, s1, 3, 2, grad, acc)
+    area = acc[0]
+    if area > 0.0:
+        cen[0] = acc[1] / (6.0 * area)
+        cen[1] = acc[2] / (6.0 * area)
+    return area
+
+
+@njit(cache=True, inline="always")
+def pair_geometry(a0x, a0y, a1x, a1y, a2x, a2y, b0x, b0y, b1x, b1y, b2x, b2y, grad, cen, acc):
+    """The separating-axis test on the six sides of two ccw triangles a and b (vertex
+    coordinates), then, if no side separates, their overlap: (gap, area).
+
+    The first separating side, a's sides before b's, gives gap = :func:`side_gap` >= 0 (a lower
+    bound on the distance between the triangles: the first lies inside its own side's line)
+    and area 0. Otherwise gap = -1 and area is the overlap area, with its gradient in grad
+    (rows 0-2 a, 3-5 b) and its centroid in cen (acc: 3 floats of scratch). The clipping reads
+    the crosses the test computed. No side separates exactly when the triangles overlap with
+    a positive area or touch."""
+    ca0 = side_crosses(a0x, a0y, a1x, a1y, b0x, b0y, b1x, b1y, b2x, b2y)
+    gap = side_gap(ca0, a0x, a0y, a1x, a1y)
+    if gap >= 0.0:
+        return gap, 0.0
+    ca1 = side_crosses(a1x, a1y, a2x, a2y, b0x, b0y, b1x, b1y, b2x, b2y)
+    gap = side_gap(ca1, a1x, a1y, a2x, a2y)
+    if gap >= 0.0:
+        return gap, 0.0
+    ca2 = side_crosses(a2x, a2y, a0x, a0y, b0x, b0y, b1x, b1y, b2x, b2y)
+    gap = side_gap(ca2, a2x, a2y, a0x, a0y)
+    if gap >= 0.0:
+        return gap, 0.0
+    cb0 = side_crosses(b0x, b0y, b1x, b1y, a0x, a0y, a1x, a1y, a2x, a2y)
+    gap = side_gap(cb0, b0x, b0y, b1x, b1y)
+    if gap >= 0.0:
+        return gap, 0.0
+    cb1 = side_crosses(b1x, b1y, b2x, b2y, a0x, a0y, a1x, a1y, a2x, a2y)
+    gap = side_gap(cb1, b1x, b1y, b2x, b2y)
+    if gap >= 0.0:
+        return gap, 0.0
+    cb2 = side_crosses(b2x, b2y, b0x, b0y, a0x, a0y, a1x, a1y, a2x, a2y)
+    gap = side_gap(cb2, b2x, b2y, b0x, b0y)
+    if gap >= 0.0:
+        return gap, 0.0
+    return -1.0, _clipped_area(a0x, a0y, a1x, a1y, a2x, a2y, b0x, b0y, b1x, b1y, b2x, b2y, ca0, ca1, ca2, cb0,
+                               cb1, cb2, grad, cen, acc)
+
+
+@njit(cache=True, inline="always")
+def _corners(x, cn_a, cn_b):
+    """The twelve vertex coordinates of triangles cn_a, cn_b (node indices into x)."""
+    return (x[cn_a[0], 0], x[cn_a[0], 1], x[cn_a[1], 0], x[cn_a[1], 1], x[cn_a[2], 0], x[cn_a[2], 1],
+            x[cn_b[0], 0], x[cn_b[0], 1], x[cn_b[1], 0], x[cn_b[1], 1], x[cn_b[2], 0], x[cn_b[2], 1])
+
+
+@njit(cache=True)
+def separating_gap(x, cn_a, cn_b):
+    """The separating-axis test of :func:`pair_geometry` alone, for two ccw triangles (node
+    indices cn_a, cn_b in x): the first separating side's gap, or -1 when no side separates
+    (the triangles overlap with a positive area, or touch)."""
+    a0x, a0y, a1x, a1y, a2x, a2y, b0x, b0y, b1x, b1y, b2x, b2y = _corners(x, cn_a, cn_b)
+    grad, cen, acc = np.empty((6, 2)), np.empty(2), np.empty(3)
+    return pair_geometry(a0x, a0y, a1x, a1y, a2x, a2y, b0x, b0y, b1x, b1y, b2x, b2y, grad, cen, acc)[0]
 
 
 @njit(cache=True)
 def overlap(x, cn_a, cn_b, grad, cen):
     """Overlap area A of two ccw triangles (node indices cn_a, cn_b in x), its gradient
     with respect to their six nodes (grad: rows 0-2 triangle a, 3-5 triangle b), and the
-    overlap's centroid (cen). The overlap boundary is the parts of each triangle's sides
-    inside the other, so A = 1/2 sum (x0 y1 - x1 y0) over those parts, and moving a node
-    changes A by the normal motion of its sides' parts: dA/dx_p = n L int (1 - s) ds,
-    dA/dx_q = n L int s ds over the part [s0, s1] of side p->q (n its outward normal)."""
-    area = 0.0
-    cx = cy = 0.0
-    for i in range(6):
-        grad[i, 0] = 0.0
-        grad[i, 1] = 0.0
-    for side in range(2):
-        me = cn_a if side == 0 else cn_b
-        other = cn_b if side == 0 else cn_a
-        o0, o1, o2 = other[0], other[1], other[2]
-        for k in range(3):
-            p, q = me[k], me[(k + 1) % 3]
-            ax, ay, bx, by = x[p, 0], x[p, 1], x[q, 0], x[q, 1]
-            s0, s1 = clip(ax, ay, bx, by, x[o0, 0], x[o0, 1], x[o1, 0], x[o1, 1], x[o2, 0], x[o2, 1], side == 1)
-            if s1 <= s0:
-                continue
-            ex, ey = bx - ax, by - ay
-            x0, y0 = ax + s0 * ex, ay + s0 * ey
-            x1, y1 = ax + s1 * ex, ay + s1 * ey
-            w = x0 * y1 - x1 * y0
-            area += 0.5 * w
-            cx += (x0 + x1) * w
-            cy += (y0 + y1) * w
-            # outward normal times length: (ey, -ex) for a ccw triangle
-            i_s = 0.5 * (s1 * s1 - s0 * s0)  # int s ds
-            i_q = (s1 - s0) - i_s  # int (1 - s) ds
-            r = 3 * side
-            grad[r + k, 0] += ey * i_q
-            grad[r + k, 1] += -ex * i_q
-            grad[r + (k + 1) % 3, 0] += ey * i_s
-            grad[r + (k + 1) % 3, 1] += -ex * i_s
-    if area > 0.0:
-        cen[0] = cx / (6.0 * area)
-        cen[1] = cy / (6.0 * area)
-    return area
+    overlap's centroid (cen), by clipping whether or not a side separates them. The overlap
+    boundary is the parts of each triangle's sides inside the other, so A = 1/2 sum (x0 y1 -
+    x1 y0) over those parts, and moving a node changes A by the normal motion of its sides'
+    parts: dA/dx_p = n L int (1 - s) ds, dA/dx_q = n L int s ds over the part [s0, s1] of
+    side p->q (n its outward normal)."""
+    a0x, a0y, a1x, a1y, a2x, a2y, b0x, b0y, b1x, b1y, b2x, b2y = _corners(x, cn_a, cn_b)
+    ca0 = side_crosses(a0x, a0y, a1x, a1y, b0x, b0y, b1x, b1y, b2x, b2y)
+    ca1 = side_crosses(a1x, a1y, a2x, a2y, b0x, b0y, b1x, b1y, b2x, b2y)
+    ca2 = side_crosses(a2x, a2y, a0x, a0y, b0x, b0y, b1x, b1y, b2x, b2y)
+    cb0 = side_crosses(b0x, b0y, b1x, b1y, a0x, a0y, a1x, a1y, a2x, a2y)
+    cb1 = side_crosses(b1x, b1y, b2x, b2y, a0x, a0y, a1x, a1y, a2x, a2y)
+    cb2 = side_crosses(b2x, b2y, b0x, b0y, a0x, a0y, a1x, a1y, a2x, a2y)
+    return _clipped_area(a0x, a0y, a1x, a1y, a2x, a2y, b0x, b0y, b1x, b1y, b2x, b2y, ca0, ca1, ca2, cb0, cb1, cb2,
+                         grad, cen, np.empty(3))
 
+
+@njit(cache=True, inline="always")
+def counterclockwise(x0, y0, x1, y1, x2, y2):
+    """Whether the triangle has a positive signed area: the separating gap bounds the distance
+    only from the side of a ccw triangle (an inverted cell's does not)."""
+    return (x1 - x0) * (y2 - y0) - (y1 - y0) * (x2 - x0) > 0.0
 
 
 @njit(cache=True, inline="always")

@@ -20,7 +20,7 @@ import numpy as np
 from numba import njit
 
 from pfdem.laws.cohesive import beyond_strength, damage_from_ratio, initiation_ratio, normal_scalar, shear_scalar
-from pfdem.laws.contact import barycentric, counterclockwise, friction_force, overlap, separating_gap
+from pfdem.laws.contact import barycentric, counterclockwise, friction_force, pair_geometry
 
 
 #: Compiled as numpy does (no ZeroDivisionError checks): every division in these kernels is by
@@ -490,7 +490,7 @@ def contact_forces(u, X, du, pair_a, pair_b, pair_bond, bond_active, pair_kappa,
     Pairs known to be apart are skipped. ``moved[c]`` is how far cell c's nodes have moved
     at most since a fixed reference (the candidate list's build). A pair found apart by a
     gap g (a lower bound on the distance between its triangles: the boxes' gap, or the
-    separating side's, :func:`pfdem.laws.contact.separating_gap`) while its cells had moved
+    separating side's, :func:`pfdem.laws.contact.pair_geometry`) while its cells had moved
     r = moved[a] + moved[b] keeps ``clearance[q] = g - r - slack``. Later, a node has moved at
     most moved[c] + its moved at the check from where it was then, so while
     moved[a] + moved[b] < clearance[q] the triangles are still more than ``slack`` apart: the
@@ -509,18 +509,16 @@ def contact_forces(u, X, du, pair_a, pair_b, pair_bond, bond_active, pair_kappa,
     untrusted = 0
     tested = 0
     skipped = 0
-    x = np.empty((6, 2))
     grad = np.empty((6, 2))
     cen = np.zeros(2)
+    acc = np.empty(3)
     fx = np.empty(6)  # the pair's forces on its six nodes, set in full for every overlapping pair
     fy = np.empty(6)
-    nodes = np.empty(6, np.int64)
-    local_a = np.arange(3)
-    local_b = np.arange(3, 6)
+    nodes = np.empty(6, np.uint64)  # unsigned: no negative-index wrap-around in the accesses
     for q in range(pair_a.shape[0]):
         if pair_bond[q] >= 0 and bond_active[pair_bond[q]]:
             continue
-        ca, cb = pair_a[q], pair_b[q]
+        ca, cb = np.uint64(pair_a[q]), np.uint64(pair_b[q])
         reach = moved[ca] + moved[cb]
         if reach < clearance[q] or (reach == 0.0 and clearance[q] == 0.0):
             skipped += 1
@@ -529,23 +527,26 @@ def contact_forces(u, X, du, pair_a, pair_b, pair_bond, bond_active, pair_kappa,
         for i in range(3):
             nodes[i] = cell_nodes[ca, i]
             nodes[3 + i] = cell_nodes[cb, i]
-        for i in range(6):
-            x[i, 0] = X[nodes[i], 0] + u[nodes[i], 0]
-            x[i, 1] = X[nodes[i], 1] + u[nodes[i], 1]
-        ax0, ax1 = min(x[0, 0], x[1, 0], x[2, 0]), max(x[0, 0], x[1, 0], x[2, 0])
-        ay0, ay1 = min(x[0, 1], x[1, 1], x[2, 1]), max(x[0, 1], x[1, 1], x[2, 1])
-        bx0, bx1 = min(x[3, 0], x[4, 0], x[5, 0]), max(x[3, 0], x[4, 0], x[5, 0])
-        by0, by1 = min(x[3, 1], x[4, 1], x[5, 1]), max(x[3, 1], x[4, 1], x[5, 1])
+        n0, n1, n2, n3, n4, n5 = nodes[0], nodes[1], nodes[2], nodes[3], nodes[4], nodes[5]
+        a0x, a0y = X[n0, 0] + u[n0, 0], X[n0, 1] + u[n0, 1]
+        a1x, a1y = X[n1, 0] + u[n1, 0], X[n1, 1] + u[n1, 1]
+        a2x, a2y = X[n2, 0] + u[n2, 0], X[n2, 1] + u[n2, 1]
+        b0x, b0y = X[n3, 0] + u[n3, 0], X[n3, 1] + u[n3, 1]
+        b1x, b1y = X[n4, 0] + u[n4, 0], X[n4, 1] + u[n4, 1]
+        b2x, b2y = X[n5, 0] + u[n5, 0], X[n5, 1] + u[n5, 1]
+        ax0, ax1 = min(a0x, a1x, a2x), max(a0x, a1x, a2x)
+        ay0, ay1 = min(a0y, a1y, a2y), max(a0y, a1y, a2y)
+        bx0, bx1 = min(b0x, b1x, b2x), max(b0x, b1x, b2x)
+        by0, by1 = min(b0y, b1y, b2y), max(b0y, b1y, b2y)
         if ax1 <= bx0 or bx1 <= ax0 or ay1 <= by0 or by1 <= ay0:
             clearance[q] = _clearance(max(bx0 - ax1, ax0 - bx1, by0 - ay1, ay0 - by1), reach, slack)
             continue
-        gap = separating_gap(x, local_a, local_b)
+        gap, area = pair_geometry(a0x, a0y, a1x, a1y, a2x, a2y, b0x, b0y, b1x, b1y, b2x, b2y, grad, cen, acc)
         if gap >= 0.0:
             # The side's gap bounds the distance only if both cells are ccw (not inverted).
-            ccw = counterclockwise(x, local_a) and counterclockwise(x, local_b)
+            ccw = counterclockwise(a0x, a0y, a1x, a1y, a2x, a2y) and counterclockwise(b0x, b0y, b1x, b1y, b2x, b2y)
             clearance[q] = _clearance(gap, reach, slack) if ccw else -np.inf
             continue
-        area = overlap(x, local_a, local_b, grad, cen)
         if area <= 0.0:
             clearance[q] = _clearance(0.0, reach, slack)
             continue
@@ -565,8 +566,8 @@ def contact_forces(u, X, du, pair_a, pair_b, pair_bond, bond_active, pair_kappa,
             fn = math.sqrt(fnx * fnx + fny * fny)
             if fn > 0.0:
                 tx, ty = -fny / fn, fnx / fn
-                wa = barycentric(x[0, 0], x[0, 1], x[1, 0], x[1, 1], x[2, 0], x[2, 1], cen[0], cen[1])
-                wb = barycentric(x[3, 0], x[3, 1], x[4, 0], x[4, 1], x[5, 0], x[5, 1], cen[0], cen[1])
+                wa = barycentric(a0x, a0y, a1x, a1y, a2x, a2y, cen[0], cen[1])
+                wb = barycentric(b0x, b0y, b1x, b1y, b2x, b2y, cen[0], cen[1])
                 slip = 0.0
                 inv = 0.0
                 for i in range(3):
