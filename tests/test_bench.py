@@ -1,6 +1,7 @@
 """The benchmark commands end to end on their smallest settings (the measurements themselves live in docs/)."""
 
 import csv
+import json
 
 from conftest import run_pfdem
 
@@ -45,7 +46,9 @@ def test_bench_speed_splits_the_loop_by_phase_against_the_roofline(tmp_path):
     assert 0 < float(row["skipped_fraction"]) < 1
     assert float(row["computed_cell_steps_per_s_per_core"]) < float(row["cell_steps_per_s_per_core"])
     assert 0 < float(row["fraction_of_roofline"]) < 1
-    assert (tmp_path / "speed.png").stat().st_size > 10_000 and (tmp_path / "roofline.json").is_file()
+    assert (tmp_path / "speed.png").stat().st_size > 10_000
+    # A warm-up run came first, so that no timed run compiles kernels.
+    assert json.loads((tmp_path / "roofline.json").read_text())["warm_up_wall_s"] > 0
 
 
 def test_the_kernel_timings_script_runs_on_the_current_kernels():

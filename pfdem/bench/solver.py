@@ -38,6 +38,9 @@ CASES["200k-full"] = CASES["200k"] + ["--set", "solver.active_set=false"]
 CASES["paper-full"] = CASES["paper"] + ["--set", "solver.active_set=false"]
 # The first microsecond of the paper baseline: a quick check that the benchmark runs.
 CASES["paper-1us"] = ["--set", "t_end=1e-6"]
+# The paper baseline until it has shattered (contact on, the list rebuilt and extended): a run that
+# calls every kernel the cases call, so that numba has compiled and cached them before any is timed.
+CASES["warm-up"] = ["--set", "t_end=6e-6"]
 
 
 def run_once(case: str, ranks: int) -> dict:

@@ -5,7 +5,9 @@
 Cases (pfdem.bench.solver.CASES): ``paper``, the paper baseline to 32 us (wall time includes
 meshing); ``paper-nocontact``; ``200k``, the ring at h = 0.06 mm (about 200,000 cells, intrinsic
 cohesive edges everywhere) for 0.2 us. Each case and rank count runs ``--repeat`` times; the
-table gives medians.
+table gives medians. A warm-up run comes first (the paper baseline to 6 us, serial), so that no
+timed run includes numba compiling the kernels: in a fresh checkout that run compiles and
+caches them, and its wall time is reported as the cold start.
 
 Per row: cells, steps, the median stepping time and cell-steps per second (per core: divided
 by the ranks; also counting only the cell passes the active set computed), the wall time, the median seconds per phase of the loop (bulk and cohesive force
@@ -73,6 +75,8 @@ def run(out: Path, cases, ranks_list, repeat: int = 3, say=print) -> list[dict]:
     runs, summary = [], []
     bw = bandwidth()
     say(f"  memory bandwidth (one core, numpy c = a + b): {bw / 1e9:.1f} GB/s")
+    warm = run_once("warm-up", 1)
+    say(f"  warm-up (the paper baseline to 6 us, compiling whatever numba has not cached): {warm['wall']:.2f} s wall")
     for case in cases:
         for ranks in ranks_list:
             rows = []
@@ -111,7 +115,8 @@ def run(out: Path, cases, ranks_list, repeat: int = 3, say=print) -> list[dict]:
     if len(serial) >= 2 and serial[-1]["cells"] > serial[0]["cells"]:
         memory["kb_per_cell"] = ((serial[-1]["peak_memory_mb"] - serial[0]["peak_memory_mb"]) * 1024
                                  / (serial[-1]["cells"] - serial[0]["cells"]))
-    (out / "roofline.json").write_text(json.dumps({"bandwidth_B_per_s": bw, "bytes": BYTES, **memory}, indent=1) + "\n")
+    (out / "roofline.json").write_text(json.dumps({"bandwidth_B_per_s": bw, "bytes": BYTES, "warm_up_wall_s": warm["wall"],
+                                                  **memory}, indent=1) + "\n")
     write_table(out / "speed.csv", [{k: v for k, v in r.items() if k != "timing"} for r in runs])
     write_table(out / "speed_summary.csv", summary)
     if memory:
