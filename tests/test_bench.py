@@ -65,3 +65,17 @@ def test_the_kernel_timings_script_runs_on_the_current_kernels():
 def test_bench_refuses_an_unknown_family_with_one_line():
     r = run_pfdem("bench", "stability", "-o", "unused", "--families", "cfl,wobble")
     assert r.returncode == 2 and "--families = 'cfl,wobble'" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_the_contact_bound_script_runs_with_the_contact_rows_scaled():
+    """pfdem.bench.contact_bound replaces Contact.stiffness_rows: it must follow its name."""
+    import subprocess
+    import sys
+
+    r = subprocess.run([sys.executable, "-m", "pfdem.bench.contact_bound", "--scales", "1,0", "--t-end", "0.5e-6"],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    lines = [line.split() for line in r.stdout.splitlines()[1:]]
+    assert len(lines) == 2 and all(line[1] == "0" for line in lines), r.stdout
+    # Without contact's rows in the bound the adaptive step is longer: the scaling took effect.
+    assert int(lines[1][2]) < int(lines[0][2]), r.stdout
