@@ -171,6 +171,9 @@ def pair_geometry(a0x, a0y, a1x, a1y, a2x, a2y, b0x, b0y, b1x, b1y, b2x, b2y, gr
     (rows 0-2 a, 3-5 b) and its centroid in cen (acc: 3 floats of scratch). The clipping reads
     the crosses the test computed. No side separates exactly when the triangles overlap with
     a positive area or touch."""
+    # The six sides written out rather than looped over a table: the crosses stay in registers
+    # for the clipping, and the test stops at the first side that separates (a table of all 18,
+    # filled first, was slower: most pairs tested are rejected by their first sides).
     ca0 = side_crosses(a0x, a0y, a1x, a1y, b0x, b0y, b1x, b1y, b2x, b2y)
     gap = side_gap(ca0, a0x, a0y, a1x, a1y)
     if gap >= 0.0:
