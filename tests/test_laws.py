@@ -325,6 +325,22 @@ def test_the_kernels_pair_evaluation_is_the_separating_test_then_the_clipping():
     assert clipped > 150
 
 
+def test_a_side_with_a_nan_gap_is_clipped_as_the_separate_test_and_overlap_did():
+    """With a non-finite coordinate, the first side the sign test calls separating can have a
+    NaN gap. pair_geometry then stops there and clips, as the separating-axis test followed by
+    the clipping always did: it must not go on to a later side with a finite gap and call the
+    pair apart (the contact kernel gave such pairs their NaN forces, and the run's
+    non-finite check stops it)."""
+    from pfdem.laws.contact import overlap, pair_geometry
+
+    x = np.array([[0.0, 0.0], [-np.inf, 0.0], [0.0, 1.0], [2.0, 0.0], [3.0, 0.0], [3.0, 1.0]])
+    grad, cen, acc = np.zeros((6, 2)), np.zeros(2), np.zeros(3)
+    gap, area = pair_geometry(*x.ravel(), grad, cen, acc)
+    assert np.isnan(gap)  # not b's separating side's sqrt(2)
+    expected = overlap(x, np.arange(3), np.arange(3, 6), np.zeros((6, 2)), np.zeros(2))
+    assert np.array_equal(area, expected, equal_nan=True)
+
+
 def test_the_division_free_screen_never_hides_a_ratio_above_one():
     """cohesive.beyond_strength (K_n <d_n> > t_n0 or K_s |d_s| > t_s0) is False only where the
     MAXS ratio is <= 1, to the last bit: random separations, and ones within a few ulps of

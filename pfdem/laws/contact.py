@@ -170,7 +170,9 @@ def pair_geometry(a0x, a0y, a1x, a1y, a2x, a2y, b0x, b0y, b1x, b1y, b2x, b2y, gr
     and area 0. Otherwise gap = -1 and area is the overlap area, with its gradient in grad
     (rows 0-2 a, 3-5 b) and its centroid in cen (acc: 3 floats of scratch). The clipping reads
     the crosses the test computed. No side separates exactly when the triangles overlap with
-    a positive area or touch."""
+    a positive area or touch. A side that separates with a NaN gap (non-finite coordinates)
+    returns that gap and the clipping of all six sides, as the test followed by
+    :func:`overlap` gives."""
     # The six sides written out rather than looped over a table: the crosses stay in registers
     # for the clipping, and the test stops at the first side that separates (a table of all 18,
     # filled first, was slower: most pairs tested are rejected by their first sides).
@@ -178,26 +180,38 @@ def pair_geometry(a0x, a0y, a1x, a1y, a2x, a2y, b0x, b0y, b1x, b1y, b2x, b2y, gr
     gap = side_gap(ca0, a0x, a0y, a1x, a1y)
     if gap >= 0.0:
         return gap, 0.0
+    if gap != -1.0:
+        return gap, _overlap_of(a0x, a0y, a1x, a1y, a2x, a2y, b0x, b0y, b1x, b1y, b2x, b2y, grad, cen, acc)
     ca1 = side_crosses(a1x, a1y, a2x, a2y, b0x, b0y, b1x, b1y, b2x, b2y)
     gap = side_gap(ca1, a1x, a1y, a2x, a2y)
     if gap >= 0.0:
         return gap, 0.0
+    if gap != -1.0:
+        return gap, _overlap_of(a0x, a0y, a1x, a1y, a2x, a2y, b0x, b0y, b1x, b1y, b2x, b2y, grad, cen, acc)
     ca2 = side_crosses(a2x, a2y, a0x, a0y, b0x, b0y, b1x, b1y, b2x, b2y)
     gap = side_gap(ca2, a2x, a2y, a0x, a0y)
     if gap >= 0.0:
         return gap, 0.0
+    if gap != -1.0:
+        return gap, _overlap_of(a0x, a0y, a1x, a1y, a2x, a2y, b0x, b0y, b1x, b1y, b2x, b2y, grad, cen, acc)
     cb0 = side_crosses(b0x, b0y, b1x, b1y, a0x, a0y, a1x, a1y, a2x, a2y)
     gap = side_gap(cb0, b0x, b0y, b1x, b1y)
     if gap >= 0.0:
         return gap, 0.0
+    if gap != -1.0:
+        return gap, _overlap_of(a0x, a0y, a1x, a1y, a2x, a2y, b0x, b0y, b1x, b1y, b2x, b2y, grad, cen, acc)
     cb1 = side_crosses(b1x, b1y, b2x, b2y, a0x, a0y, a1x, a1y, a2x, a2y)
     gap = side_gap(cb1, b1x, b1y, b2x, b2y)
     if gap >= 0.0:
         return gap, 0.0
+    if gap != -1.0:
+        return gap, _overlap_of(a0x, a0y, a1x, a1y, a2x, a2y, b0x, b0y, b1x, b1y, b2x, b2y, grad, cen, acc)
     cb2 = side_crosses(b2x, b2y, b0x, b0y, a0x, a0y, a1x, a1y, a2x, a2y)
     gap = side_gap(cb2, b2x, b2y, b0x, b0y)
     if gap >= 0.0:
         return gap, 0.0
+    if gap != -1.0:
+        return gap, _overlap_of(a0x, a0y, a1x, a1y, a2x, a2y, b0x, b0y, b1x, b1y, b2x, b2y, grad, cen, acc)
     return -1.0, _clipped_area(a0x, a0y, a1x, a1y, a2x, a2y, b0x, b0y, b1x, b1y, b2x, b2y, ca0, ca1, ca2, cb0,
                                cb1, cb2, grad, cen, acc)
 
@@ -220,6 +234,20 @@ def separating_gap(x, cn_a, cn_b):
 
 
 @njit(cache=True)
+def _overlap_of(a0x, a0y, a1x, a1y, a2x, a2y, b0x, b0y, b1x, b1y, b2x, b2y, grad, cen, acc):
+    """The overlap area of :func:`overlap` from the twelve vertex coordinates: all 18 crosses,
+    then the clipping (a call of its own: :func:`pair_geometry` needs it only for NaN gaps)."""
+    ca0 = side_crosses(a0x, a0y, a1x, a1y, b0x, b0y, b1x, b1y, b2x, b2y)
+    ca1 = side_crosses(a1x, a1y, a2x, a2y, b0x, b0y, b1x, b1y, b2x, b2y)
+    ca2 = side_crosses(a2x, a2y, a0x, a0y, b0x, b0y, b1x, b1y, b2x, b2y)
+    cb0 = side_crosses(b0x, b0y, b1x, b1y, a0x, a0y, a1x, a1y, a2x, a2y)
+    cb1 = side_crosses(b1x, b1y, b2x, b2y, a0x, a0y, a1x, a1y, a2x, a2y)
+    cb2 = side_crosses(b2x, b2y, b0x, b0y, a0x, a0y, a1x, a1y, a2x, a2y)
+    return _clipped_area(a0x, a0y, a1x, a1y, a2x, a2y, b0x, b0y, b1x, b1y, b2x, b2y, ca0, ca1, ca2, cb0, cb1, cb2,
+                         grad, cen, acc)
+
+
+@njit(cache=True)
 def overlap(x, cn_a, cn_b, grad, cen):
     """Overlap area A of two ccw triangles (node indices cn_a, cn_b in x), its gradient
     with respect to their six nodes (grad: rows 0-2 triangle a, 3-5 triangle b), and the
@@ -229,14 +257,7 @@ def overlap(x, cn_a, cn_b, grad, cen):
     parts: dA/dx_p = n L int (1 - s) ds, dA/dx_q = n L int s ds over the part [s0, s1] of
     side p->q (n its outward normal)."""
     a0x, a0y, a1x, a1y, a2x, a2y, b0x, b0y, b1x, b1y, b2x, b2y = _corners(x, cn_a, cn_b)
-    ca0 = side_crosses(a0x, a0y, a1x, a1y, b0x, b0y, b1x, b1y, b2x, b2y)
-    ca1 = side_crosses(a1x, a1y, a2x, a2y, b0x, b0y, b1x, b1y, b2x, b2y)
-    ca2 = side_crosses(a2x, a2y, a0x, a0y, b0x, b0y, b1x, b1y, b2x, b2y)
-    cb0 = side_crosses(b0x, b0y, b1x, b1y, a0x, a0y, a1x, a1y, a2x, a2y)
-    cb1 = side_crosses(b1x, b1y, b2x, b2y, a0x, a0y, a1x, a1y, a2x, a2y)
-    cb2 = side_crosses(b2x, b2y, b0x, b0y, a0x, a0y, a1x, a1y, a2x, a2y)
-    return _clipped_area(a0x, a0y, a1x, a1y, a2x, a2y, b0x, b0y, b1x, b1y, b2x, b2y, ca0, ca1, ca2, cb0, cb1, cb2,
-                         grad, cen, np.empty(3))
+    return _overlap_of(a0x, a0y, a1x, a1y, a2x, a2y, b0x, b0y, b1x, b1y, b2x, b2y, grad, cen, np.empty(3))
 
 
 @njit(cache=True, inline="always")
