@@ -242,20 +242,13 @@ class Simulation:
         if self.active.on and self.contact.version != before:
             self.active.sources(np.concatenate([self.contact.pair_a, self.contact.pair_b]))
 
-    def hole_area(self, u) -> float:
-        """The borehole's area, summed exactly: each edge's term in units of area_unit as an
-        int64, so the total is the same to the last bit however the edges are partitioned."""
-        q = self.model.borehole_area_units(u, self.scene.geometry.center, self.area_unit)
-        if self.comm.size > 1:
-            q = self.comm.allreduce(q, op=MPI.SUM)
-        return float(q) * self.area_unit
-
     def step_reduction(self, u, contact_needs=None):
-        """The step's one reduction: the borehole's area (a JWL load) and contact's two search
-        decisions (rebuild, exchange the masks: each rank's, or-ed), in one Allreduce of three
-        int64 (an exact sum, as :meth:`hole_area`). Returns the volume ratio A / A0 (1 without a
-        JWL load) and the decisions (None without contact). A serial run, or one with neither,
-        makes no call."""
+        """The step's one reduction: the borehole's area (with a JWL load) and contact's two
+        search decisions (rebuild, exchange the masks: each rank's, or-ed), in one Allreduce of
+        three int64. The area is summed exactly: each wall edge's term in units of area_unit as
+        an int64, so the total is the same to the last bit however the edges are partitioned.
+        Returns the area (0 without a JWL load) and the decisions (None without contact). A
+        serial run, or one with neither, makes no call."""
         uses_volume = self.load.uses_volume
         units = self.model.borehole_area_units(u, self.scene.geometry.center, self.area_unit) if uses_volume else 0
         if self.comm.size > 1 and (uses_volume or contact_needs is not None):
@@ -265,8 +258,7 @@ class Simulation:
             units = int(buf[0])
             if contact_needs is not None:
                 contact_needs = (bool(buf[1]), bool(buf[2]))
-        ratio = float(units) * self.area_unit / self.area0 if uses_volume else 1.0
-        return ratio, contact_needs
+        return (float(units) * self.area_unit if uses_volume else 0.0), contact_needs
 
     def bound_omega(self, with_contact: bool) -> float:
         """omega_max over all ranks (collective): the Gershgorin bound of the bulk and the cohesive
@@ -312,7 +304,7 @@ class Simulation:
         g = scene.geometry
         # 2^-52 of the drilled area per unit: exact int64 sums up to ~2000 times that area.
         self.area_unit = math.pi * max(g.inner_radius, 1e-9) ** 2 * 2.0**-52
-        self.area0 = self.hole_area(np.zeros_like(m.X))
+        self.area0, _ = self.step_reduction(np.zeros_like(m.X))  # the drilled area (JWL load)
         u = np.zeros((m.nnodes, 2))
         if self.f_int is None:  # freed by an earlier fused run
             self.f_int = np.zeros_like(u)
@@ -384,7 +376,8 @@ class Simulation:
                 clock["active"] += t2 - t_x
                 needs = contact.local_needs(u) if contact.on else None
                 t3 = time.perf_counter()
-                ratio, needs = self.step_reduction(u, needs)
+                area, needs = self.step_reduction(u, needs)
+                ratio = area / self.area0 if self.load.uses_volume else 1.0
                 t4 = time.perf_counter()
                 if contact.on:
                     self.update_contact(u, *needs)
