@@ -161,6 +161,16 @@ def _clipped_area(a0x, a0y, a1x, a1y, a2x, a2y, b0x, b0y, b1x, b1y, b2x, b2y, ca
 
 
 @njit(cache=True, inline="always")
+def _separated(gap, a0x, a0y, a1x, a1y, a2x, a2y, b0x, b0y, b1x, b1y, b2x, b2y, grad, cen, acc):
+    """The answer of :func:`pair_geometry` at the first side the sign test calls separating:
+    (gap, 0) for its gap g >= 0; for a NaN gap (non-finite coordinates), the gap and the
+    clipping of all six sides, as the test followed by :func:`overlap` gives."""
+    if gap >= 0.0:
+        return gap, 0.0
+    return gap, _overlap_of(a0x, a0y, a1x, a1y, a2x, a2y, b0x, b0y, b1x, b1y, b2x, b2y, grad, cen, acc)
+
+
+@njit(cache=True, inline="always")
 def pair_geometry(a0x, a0y, a1x, a1y, a2x, a2y, b0x, b0y, b1x, b1y, b2x, b2y, grad, cen, acc):
     """The separating-axis test on the six sides of two ccw triangles a and b (vertex
     coordinates), then, if no side separates, their overlap: (gap, area).
@@ -178,40 +188,28 @@ def pair_geometry(a0x, a0y, a1x, a1y, a2x, a2y, b0x, b0y, b1x, b1y, b2x, b2y, gr
     # filled first, was slower: most pairs tested are rejected by their first sides).
     ca0 = side_crosses(a0x, a0y, a1x, a1y, b0x, b0y, b1x, b1y, b2x, b2y)
     gap = side_gap(ca0, a0x, a0y, a1x, a1y)
-    if gap >= 0.0:
-        return gap, 0.0
     if gap != -1.0:
-        return gap, _overlap_of(a0x, a0y, a1x, a1y, a2x, a2y, b0x, b0y, b1x, b1y, b2x, b2y, grad, cen, acc)
+        return _separated(gap, a0x, a0y, a1x, a1y, a2x, a2y, b0x, b0y, b1x, b1y, b2x, b2y, grad, cen, acc)
     ca1 = side_crosses(a1x, a1y, a2x, a2y, b0x, b0y, b1x, b1y, b2x, b2y)
     gap = side_gap(ca1, a1x, a1y, a2x, a2y)
-    if gap >= 0.0:
-        return gap, 0.0
     if gap != -1.0:
-        return gap, _overlap_of(a0x, a0y, a1x, a1y, a2x, a2y, b0x, b0y, b1x, b1y, b2x, b2y, grad, cen, acc)
+        return _separated(gap, a0x, a0y, a1x, a1y, a2x, a2y, b0x, b0y, b1x, b1y, b2x, b2y, grad, cen, acc)
     ca2 = side_crosses(a2x, a2y, a0x, a0y, b0x, b0y, b1x, b1y, b2x, b2y)
     gap = side_gap(ca2, a2x, a2y, a0x, a0y)
-    if gap >= 0.0:
-        return gap, 0.0
     if gap != -1.0:
-        return gap, _overlap_of(a0x, a0y, a1x, a1y, a2x, a2y, b0x, b0y, b1x, b1y, b2x, b2y, grad, cen, acc)
+        return _separated(gap, a0x, a0y, a1x, a1y, a2x, a2y, b0x, b0y, b1x, b1y, b2x, b2y, grad, cen, acc)
     cb0 = side_crosses(b0x, b0y, b1x, b1y, a0x, a0y, a1x, a1y, a2x, a2y)
     gap = side_gap(cb0, b0x, b0y, b1x, b1y)
-    if gap >= 0.0:
-        return gap, 0.0
     if gap != -1.0:
-        return gap, _overlap_of(a0x, a0y, a1x, a1y, a2x, a2y, b0x, b0y, b1x, b1y, b2x, b2y, grad, cen, acc)
+        return _separated(gap, a0x, a0y, a1x, a1y, a2x, a2y, b0x, b0y, b1x, b1y, b2x, b2y, grad, cen, acc)
     cb1 = side_crosses(b1x, b1y, b2x, b2y, a0x, a0y, a1x, a1y, a2x, a2y)
     gap = side_gap(cb1, b1x, b1y, b2x, b2y)
-    if gap >= 0.0:
-        return gap, 0.0
     if gap != -1.0:
-        return gap, _overlap_of(a0x, a0y, a1x, a1y, a2x, a2y, b0x, b0y, b1x, b1y, b2x, b2y, grad, cen, acc)
+        return _separated(gap, a0x, a0y, a1x, a1y, a2x, a2y, b0x, b0y, b1x, b1y, b2x, b2y, grad, cen, acc)
     cb2 = side_crosses(b2x, b2y, b0x, b0y, a0x, a0y, a1x, a1y, a2x, a2y)
     gap = side_gap(cb2, b2x, b2y, b0x, b0y)
-    if gap >= 0.0:
-        return gap, 0.0
     if gap != -1.0:
-        return gap, _overlap_of(a0x, a0y, a1x, a1y, a2x, a2y, b0x, b0y, b1x, b1y, b2x, b2y, grad, cen, acc)
+        return _separated(gap, a0x, a0y, a1x, a1y, a2x, a2y, b0x, b0y, b1x, b1y, b2x, b2y, grad, cen, acc)
     return -1.0, _clipped_area(a0x, a0y, a1x, a1y, a2x, a2y, b0x, b0y, b1x, b1y, b2x, b2y, ca0, ca1, ca2, cb0,
                                cb1, cb2, grad, cen, acc)
 
