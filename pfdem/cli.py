@@ -13,6 +13,7 @@ from pathlib import Path
 
 from pfdem import __version__
 from pfdem.errors import PfdemError, SceneError
+from pfdem.parallel import stop_all_if_alone
 from pfdem.partition import PARTITIONERS  # a plain tuple: importing it loads no PETSc
 
 
@@ -101,19 +102,15 @@ def main(argv: list[str] | None = None) -> int:
             return 2
         return COMMANDS[args.command](args, petsc_args)
     except PfdemError as exc:
+        stop_all_if_alone(exc)  # raised on this rank alone: printed here, every rank stopped
         if rank == 0:
             print(f"pfdem: error: {exc}", file=sys.stderr)
         return exc.exit_code
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as exc:
+        stop_all_if_alone(exc)
         return 130
-    except Exception:
-        # A bug on one rank must not leave the others waiting in a collective: abort them all.
-        if "mpi4py.MPI" in sys.modules and sys.modules["mpi4py.MPI"].COMM_WORLD.size > 1:
-            import traceback
-
-            traceback.print_exc()
-            sys.stderr.flush()
-            sys.modules["mpi4py.MPI"].COMM_WORLD.Abort(1)
+    except Exception as exc:
+        stop_all_if_alone(exc)  # a bug on one rank must not leave the others waiting in a collective
         raise
 
 
@@ -169,20 +166,12 @@ def prepare(args, petsc_args):
             error = exc
     error = comm.bcast(error, root=0)
     if error is not None:
+        error.collective = True  # every rank raises it now
         raise error
     t_mesh = time.perf_counter() - t0
     part = distribute(mesh, comm, args.partitioner, overlap=ghost_layers(scene))
     t_part = time.perf_counter() - t0 - t_mesh
     return scene, comm, mesh, part, t_mesh, t_part
-
-
-def make_output(out: Path, scene, comm) -> None:
-    from pfdem.scene import scene_to_toml
-
-    if comm.rank == 0:
-        out.mkdir(parents=True, exist_ok=True)
-        (out / "scene.toml").write_text(scene_to_toml(scene))
-    comm.Barrier()
 
 
 def speaker(quiet: bool, comm=None):
@@ -192,13 +181,14 @@ def speaker(quiet: bool, comm=None):
 
 
 def cmd_mesh(args, petsc_args) -> int:
+    from pfdem.output import write_scene
     from pfdem.output.xdmf import write_mesh
     from pfdem.stats import mesh_statistics, partition_statistics
 
     scene, comm, mesh, part, t_mesh, t_part = prepare(args, petsc_args)
     say = speaker(args.quiet, comm)
     out = Path(args.output)
-    make_output(out, scene, comm)
+    write_scene(out, scene, comm)
     xdmf = write_mesh(out, part, comm)
     lines = partition_statistics(part, comm)
     if comm.rank == 0:
@@ -211,23 +201,25 @@ def cmd_mesh(args, petsc_args) -> int:
 
 
 def cmd_run(args, petsc_args) -> int:
-    from pfdem.output.summary import write_summary
+    from pfdem.output import run_monitors, write_scene
+    from pfdem.output.summary import mesh_figures
     from pfdem.solver.stepper import Simulation
 
     t0 = time.perf_counter()
     scene, comm, mesh, part, t_mesh, t_part = prepare(args, petsc_args)
     say = speaker(args.quiet, comm)
     out = Path(args.output)
-    make_output(out, scene, comm)
-    sim = Simulation(scene, part, comm, say)
+    write_scene(out, scene, comm)
+    sim = Simulation(scene, part, comm)
     say(f"pfdem {__version__}: scene '{scene.name}' on {comm.size} rank(s): "
         f"{comm.allreduce(len(sim.model.owned_cells))} cells, dt = {sim.dt:.4g} s "
         f"(stable estimate {sim.dt_stable:.4g} s, cfl {scene.solver.cfl}), {sim.nsteps} steps to {scene.t_end:.4g} s"
         + (" at the first step (adaptive: re-estimated as the stiffness changes)" if sim.adaptive else ""))
     if sim.raised_edges:
         say(f"  {sim.raised_edges} cohesive edges use a penalty raised to K = t0^2 / G_min so that softening is possible")
-    timing = sim.run(out)
-    summary = write_summary(out, sim, mesh, comm, wall_time=time.perf_counter() - t0, **timing)
+    monitors = run_monitors(out, sim, say, mesh_figures(mesh, sim.model.intrinsic) if comm.rank == 0 else None, t0)
+    timing = sim.run(monitors)
+    summary = monitors[-1].written
     if comm.rank != 0:
         return 0
     say(f"  done: {timing['steps']} steps in {timing['stepping_time_s']:.2f} s "

@@ -29,6 +29,7 @@ import numpy as np
 from pfdem.errors import SceneError
 from pfdem.mesh import Mesh
 from pfdem.mesh.topology import GRAIN_BOUNDARY, INTRAGRANULAR, count_bodies, dual_graph
+from pfdem.parallel import PointForest, broadcast
 
 PARTITIONERS = ("metis", "ptscotch", "simple")
 
@@ -117,6 +118,8 @@ class Partition:
     vertex_id: np.ndarray = None
     vertex_owned: np.ndarray = None
     vertex_xy: np.ndarray = None
+    #: The point star forest (ghost points, their owners, and moves of per-point values).
+    points: PointForest = None
 
     @property
     def owned_cells(self) -> np.ndarray:
@@ -158,8 +161,8 @@ def distribute(mesh: Mesh | None, comm, partitioner: str = "metis", overlap: int
     cstart, cend = dm.getHeightStratum(0)
     estart, eend = dm.getHeightStratum(1)
     vstart, vend = dm.getDepthStratum(0)
-    leaves = ghost_points(dm, comm)
-    owned = owned_in(leaves, cstart, cend)
+    points = PointForest(dm, comm)
+    owned = points.owned(cstart, cend)
     cells = slice(cstart, cend)
     edges = slice(estart, eend)
     materials = comm.bcast(mesh.materials if comm.rank == 0 else None, root=0)
@@ -180,10 +183,11 @@ def distribute(mesh: Mesh | None, comm, partitioner: str = "metis", overlap: int
         cell_vertices=payload_int[cells, 3:6].copy(),
         edge_vertices=payload_int[edges, 2:4].copy(),
         edge_cells=payload_int[edges, 4:6].copy(),
-        edge_owned=owned_in(leaves, estart, eend),
+        edge_owned=points.owned(estart, eend),
         vertex_id=payload_int[vstart:vend, 0].copy(),
-        vertex_owned=owned_in(leaves, vstart, vend),
+        vertex_owned=points.owned(vstart, vend),
         vertex_xy=dm.getCoordinatesLocal().getArray().reshape(-1, 2).copy(),
+        points=points,
     )
     if comm.size > 1:
         part.edge_cut = count_edge_cut(part, comm)
@@ -218,32 +222,12 @@ def point_payload(dm, mesh: Mesh | None, edge_point, comm):
 
 def migrate(sf, dm, ints: np.ndarray, xy: np.ndarray):
     """Move per-point data along the migration star forest (roots: serial points on rank 0)."""
-    from mpi4py import MPI
-
     pstart, pend = dm.getChart()
     new_ints = np.full((pend - pstart, ints.shape[1]), -1, np.int32)
     new_xy = np.zeros((pend - pstart, xy.shape[1]))
-    for old, new, base in ((ints, new_ints, MPI.INT), (xy, new_xy, MPI.DOUBLE)):
-        unit = base.Create_contiguous(old.shape[1]).Commit()
-        sf.bcastBegin(unit, old.ravel(), new.ravel(), MPI.REPLACE)
-        sf.bcastEnd(unit, old.ravel(), new.ravel(), MPI.REPLACE)
-        unit.Free()
+    broadcast(sf, ints, new_ints)
+    broadcast(sf, xy, new_xy)
     return new_ints, new_xy
-
-
-def ghost_points(dm, comm) -> np.ndarray:
-    """Local DMPlex points owned by another rank: the leaves of the point star forest."""
-    if comm.size == 1:
-        return np.zeros(0, np.int64)
-    _, leaves, _ = dm.getPointSF().getGraph()
-    return np.asarray(leaves, np.int64)
-
-
-def owned_in(leaves: np.ndarray, start: int, end: int) -> np.ndarray:
-    """Ownership of the points start..end-1: those that are not leaves of the point star forest."""
-    owned = np.ones(end - start, bool)
-    owned[leaves[(leaves >= start) & (leaves < end)] - start] = False
-    return owned
 
 
 def count_edge_cut(part: "Partition", comm) -> int:

@@ -11,6 +11,8 @@ from pfdem.mesh import Mesh
 from pfdem.mesh.topology import classify_edges, edges_of
 from pfdem.partition import distribute
 from pfdem.scene import load_scene
+from pfdem.output import file_monitors
+from pfdem.solver.monitors import Probe
 from pfdem.solver.stepper import Simulation
 
 
@@ -54,12 +56,20 @@ def block_scene(gauge, t_end, extra=()):
                                          *UNBREAKABLE, *extra])
 
 
-def simulate(mesh, scene, out, comm=MPI.COMM_WORLD, **hooks):
-    """Distribute the mesh (given on rank 0), run the scene into ``out`` and return the Simulation."""
+def simulate(mesh, scene, out, comm=MPI.COMM_WORLD, probe=None, **loads):
+    """Distribute the mesh (given on rank 0), run the scene into ``out`` (histories and frames)
+    and return the Simulation; ``probe(state)`` is called at every history row, ``loads`` are
+    the Simulation's initial velocity and body acceleration."""
     part = distribute(mesh if comm.rank == 0 else None, comm, overlap=scene.contact.ghost_layers)
-    sim = Simulation(scene, part, comm, **hooks)
-    sim.run(out)
+    sim = Simulation(scene, part, comm, **loads)
+    run(sim, out, probe)
     return sim
+
+
+def run(sim, out, probe=None):
+    """Run ``sim`` writing its histories and frames into ``out``; ``probe(state)`` at every history row."""
+    extra = [Probe(probe, sim.scene.output.history_every)] if probe is not None else []
+    return sim.run(file_monitors(out, sim) + extra)
 
 
 def twin_runs(tmp_path, mesh, scene, switch, **hooks):

@@ -59,26 +59,27 @@ def test_the_lists_grown_step_by_step_are_the_lists_the_masks_give(tmp_path, mes
     from pfdem.mesh import build_mesh
     from pfdem.partition import distribute
     from pfdem.scene import load_scene
-    from pfdem.solver import kernels
     from pfdem.solver.active import waiting_cells
+    from pfdem.solver.kernels.arrays import select
     from pfdem.solver.stepper import Simulation
+    from tests.fragments import run
 
     args = [a for a in (INTRINSIC if mesh == "intrinsic" else CONTINUOUS) if a != "--set"]
     scene = load_scene("paper-baseline", args + ["output.history_every=0.02e-6"])
     checked = []
 
-    def compare(sim, t, u, v):
-        a, m = sim.active, sim.model
+    def compare(state):
+        a, m = state.sim.active, state.sim.model
         if not a.on:
             return
         keep = a.active if m.intrinsic else a.live
-        assert np.array_equal(m.cells_now, kernels.select(m.bulk_cells, keep))
+        assert np.array_equal(m.computed.cells, select(m.bulk_cells, keep))
         if m.intrinsic:
-            assert np.array_equal(m.edges_now, kernels.select(m.coh_active, a.edge_on))
+            assert np.array_equal(m.computed.edges, select(m.edges.in_kernel, a.edge_on))
         test, nlive = waiting_cells(a.tested, a.live, a.is_ghost)
         assert np.array_equal(np.sort(a.test), test) and nlive == a.nlive
-        checked.append(len(m.cells_now))
+        checked.append(len(m.computed.cells))
 
     part = distribute(build_mesh(scene), MPI.COMM_WORLD, overlap=scene.contact.ghost_layers)
-    Simulation(scene, part, MPI.COMM_WORLD, monitor=compare).run(tmp_path)
+    run(Simulation(scene, part, MPI.COMM_WORLD), tmp_path, probe=compare)
     assert len(checked) >= 3 and checked[-1] > checked[0]  # the lists did grow while checked

@@ -55,17 +55,17 @@ def run_collision(tmp_path, v=5.0, gap=0.05e-3):
     centre = 2e-3 + gap / 2
     record = []
 
-    def monitor(sim, t, u, v_now):
-        m = sim.model
-        x = m.X + u
+    def monitor(state):
+        m = state.sim.model
+        x = m.X + state.u
         left = m.X[:, 0] < centre
         overlap = x[left, 0].max() - x[~left, 0].min()
-        k, s, c, _, _ = sim.last_energies
-        record.append((t, overlap, *momentum(sim, v_now), k + s + c, k))
+        e = state.energies()
+        record.append((state.t, overlap, *momentum(state.sim, state.v), e.held, e.kinetic))
 
     scene = block_scene((1e-3, 0.5e-3), 2 * (gap / 2) / v + 4e-6)
     sim = simulate(mesh, scene, tmp_path, initial_velocity=lambda X, C: np.where(X[:, :1] < centre, v, -v) * [1.0, 0.0],
-                   monitor=monitor)
+                   probe=monitor)
     return sim, np.array(record), mesh
 
 
@@ -103,8 +103,10 @@ def test_block_sliding_on_a_base_stops_at_the_coulomb_distance(tmp_path, mu):
     def on_top(X):
         return X[:, 1] > lift / 2
 
+    last = []
     sim = simulate(mesh, scene, tmp_path, initial_velocity=lambda X, C: np.where(on_top(X)[:, None], [v0, 0.0], 0.0),
-                   body_acceleration=lambda X, C: np.where(on_top(X)[:, None], [0.0, -g], 0.0))
+                   body_acceleration=lambda X, C: np.where(on_top(X)[:, None], [0.0, -g], 0.0),
+                   probe=lambda state: last.append(state.energies()))
     m = sim.model
     top_nodes, base_nodes = on_top(m.X), ~on_top(m.X)
     slid = (m.mass[top_nodes] * sim.u[top_nodes, 0]).sum() / m.mass[top_nodes].sum()
@@ -112,7 +114,7 @@ def test_block_sliding_on_a_base_stops_at_the_coulomb_distance(tmp_path, mu):
     expected = v0 * np.sqrt(2 * lift / g) + v0**2 / (2 * mu * g)
     assert abs((slid - base_moved) - expected) < 0.02 * expected
     assert abs(sim.v[top_nodes, 0].mean()) < 0.02 * v0  # and it has stopped
-    friction = sim.contact_energies[1]
+    friction = last[-1].contact  # the friction work
     assert friction > 0 and abs(friction - 0.5 * m.mass[top_nodes].sum() * v0**2) < 0.05 * 0.5 * m.mass[top_nodes].sum() * v0**2
 
 
@@ -125,18 +127,18 @@ def test_spinning_fragment_keeps_no_spurious_stress_energy_or_angular_momentum(t
     c = np.array([0.5e-3, 0.5e-3])
     record = []
 
-    def monitor(sim, t, u, v):
-        m = sim.model
+    def monitor(state):
+        m, u, v = state.sim.model, state.u, state.v
         r = m.X + u - c
         ang = (m.mass * (r[:, 0] * v[:, 1] - r[:, 1] * v[:, 0])).sum()
-        k, s, co, d, _ = sim.last_energies
-        stress = sim.model.bulk_state(u, sim.model.owned_cells)[2]
-        record.append((t, ang, k + s + co, np.abs(stress).max(), d))
+        e = state.energies()
+        stress = m.bulk_state(u, m.owned_cells)[2]
+        record.append((state.t, ang, e.held, np.abs(stress).max(), e.dissipated))
 
     scene = block_scene((0.3e-3, 0.6e-3), 2 * np.pi / omega, ["output.history_every=1e-6"])
     sim = simulate(mesh, scene, tmp_path,
                    initial_velocity=lambda X, C: omega * np.column_stack([-(X[:, 1] - c[1]), X[:, 0] - c[0]]),
-                   monitor=monitor)
+                   probe=monitor)
     t, ang, energy, stress, dissipated = np.array(record).T
     assert np.abs(stress).max() < 1e6  # Pa
     assert np.abs(energy - energy[0]).max() < 1e-4 * energy[0]
@@ -161,19 +163,19 @@ def test_broken_edge_in_compression_carries_the_normal_force_through_contact(tmp
     def side(X):  # -1 left grain, +1 right grain, from the node's cell centroid
         return np.where(X[:, :1] < 1e-3, -1.0, 1.0)
 
-    def monitor(sim, t, u, v_now):
-        m = sim.model
-        x = m.X + u
+    def monitor(state):
+        m = state.sim.model
+        x = m.X + state.u
         lhs = side(m.node_places(np.arange(m.nnodes))[1])[:, 0] < 0
-        record.append((t, x[lhs, 0].max() - x[~lhs, 0].min(), v_now[lhs, 0].mean(), sim.contact.potential))
+        record.append((state.t, x[lhs, 0].max() - x[~lhs, 0].min(), state.v[lhs, 0].mean(), state.sim.contact.potential))
 
     scene = block_scene((0.5e-3, 0.5e-3), 4 * v / g, weak)
     sim = simulate(mesh, scene, tmp_path, initial_velocity=lambda X, C: side(C) * [v, 0.0],
-                   body_acceleration=lambda X, C: -side(C) * [g, 0.0], monitor=monitor)
+                   body_acceleration=lambda X, C: -side(C) * [g, 0.0], probe=monitor)
     t, overlap, v_left, potential = np.array(record).T
     m = sim.model
-    boundary = np.flatnonzero(m.coh_kind == 1)
-    assert len(boundary) and not np.isin(boundary, m.coh_active).any()  # broken and released
+    boundary = np.flatnonzero(m.edges.kind == 1)
+    assert len(boundary) and not np.isin(boundary, m.edges.in_kernel).any()  # broken and released
     opened = np.argmax(overlap < -1e-7)  # the crack opened (its faces 0.1 um apart) ...
     assert opened > 0
     closed = opened + np.argmax(overlap[opened:] > -1e-9)  # ... and closed again
@@ -199,7 +201,7 @@ def test_extending_the_candidate_list_with_new_faces_gives_the_forces_of_full_re
     assert ca.additions > 10 * ca.rebuilds and cb.additions == 0  # the extension did the work
     for name in ("energy.csv", "gauges.csv"):
         assert (a / name).read_bytes() == (b / name).read_bytes()
-    assert np.array_equal(ca.model.damage, cb.model.damage)
+    assert np.array_equal(ca.model.edges.damage, cb.model.edges.damage)
 
 
 @pytest.mark.parametrize("friction, t_end", [(0.0, 4e-6), (0.6, 4e-6), (0.0, 1.2e-6)])
@@ -225,14 +227,14 @@ def test_skipping_pairs_known_to_be_apart_changes_nothing(tmp_path, monkeypatch,
     for name in ("energy.csv", "gauges.csv", "load.csv", "fields.h5"):
         assert (a / name).read_bytes() == (b / name).read_bytes(), name
     assert np.array_equal(sa.u, sb.u) and np.array_equal(sa.v, sb.v)
-    assert np.array_equal(ca.model.damage, cb.model.damage)
+    assert np.array_equal(ca.model.edges.damage, cb.model.edges.damage)
 
 
 def test_a_pair_waits_while_its_gap_or_its_rest_lasts_and_is_tested_again_after():
     """The kernel's skipping, pair by pair: two triangles apart wait while their cells have moved
     less than the gap together since; two touching along a line wait only while neither
     moves at all; any move, however small, has them tested again."""
-    from pfdem.solver import kernels
+    from pfdem.solver.kernels.contact import contact_forces
 
     def triangles(dx):  # two cells, nodes 3c + i; the second shifted by dx along x
         return np.array([[0, 0], [1, 0], [0, 1], [1 + dx, 0], [1 + dx, 1], [dx, 1]], float) * 1e-3
@@ -243,9 +245,9 @@ def test_a_pair_waits_while_its_gap_or_its_rest_lasts_and_is_tested_again_after(
         search.largest_move(u, u_built, np.arange(6), moved)
         f = np.zeros((6, 2))
         none = np.full(1, -1)
-        out = kernels.contact_forces(u, X, np.zeros((6, 2)), np.array([0]), np.array([1]), none, np.ones(1, bool),
-                                     np.ones(1), np.arange(6).reshape(2, 3), np.ones(6, bool), np.ones(1, bool),
-                                     np.ones(1, bool), np.ones(6), 0.0, 1.0, moved, clearance, 1e-12, f)
+        out = contact_forces(u, X, np.zeros((6, 2)), np.array([0]), np.array([1]), none, np.ones(1, bool),
+                             np.ones(1), np.arange(6).reshape(2, 3), np.ones(6, bool), np.ones(1, bool),
+                             np.ones(1, bool), np.ones(6), 0.0, 1.0, moved, clearance, 1e-12, f)
         assert out[3] + out[4] == 1  # tested or skipped
         return out[4], np.abs(f).max()
 

@@ -22,10 +22,10 @@ def test_a_scene_without_cohesive_edges_has_a_node_per_vertex_and_no_cohesive_st
     assert m.nnodes == len(mesh.points) and m.nnodes < len(mesh.cells)
     assert np.array_equal(np.sort(np.unique(m.cell_nodes)), np.arange(m.nnodes))
     # No cohesive edges, damage, point forces or slots; no contact, and one ghost layer only.
-    assert m.ncoh == 0 and len(m.coh_active) == 0
-    for name in ("damage", "dn", "ds", "point_force", "couple", "slot"):
-        assert not hasattr(m, name), name
+    assert m.edges.count == 0 and len(m.edges.in_kernel) == 0
+    for name in ("damage", "dn", "ds", "point_force", "couple", "slot", "side"):
+        assert getattr(m.edges, name).size == 0, name
     assert ghost_layers(scene) == 1 and not Contact(scene, m, m.part, MPI.COMM_WORLD).enabled
     # And the same ring with intrinsic edges has three nodes per cell and a cohesive state.
     _, mesh_i, mi = model_of()
-    assert mi.nnodes == 3 * len(mesh_i.cells) and mi.ncoh > 0 and len(mi.damage) == 2 * mi.ncoh
+    assert mi.nnodes == 3 * len(mesh_i.cells) and mi.edges.count > 0 and len(mi.edges.damage) == 2 * mi.edges.count

@@ -11,6 +11,7 @@ from pfdem.partition import distribute
 from pfdem.scene import load_scene
 from pfdem.solver import floating
 from pfdem.solver.stepper import Simulation
+from tests.fragments import run
 
 TINY = np.finfo(float).tiny  # 2.2e-308, the smallest normal number
 x86 = pytest.mark.skipif(not floating.X86, reason="FTZ/DAZ are x86-64 register bits")
@@ -49,14 +50,14 @@ def test_the_wave_precursor_underflows_to_zero_and_the_outputs_keep_every_bit(tm
         out = tmp_path / str(flush)
         out.mkdir()
         sim = Simulation(scene, distribute(build_mesh(scene), MPI.COMM_WORLD, overlap=scene.contact.ghost_layers),
-                         MPI.COMM_WORLD, monitor=lambda sim, t, u, v: seen.append(subnormals(u) + subnormals(v)))
-        sim.run(out)
+                         MPI.COMM_WORLD)
+        run(sim, out, probe=lambda state: seen.append(subnormals(state.u) + subnormals(state.v)))
         assert sim.flush_applied == flush
         runs[flush] = (out, sim, max(seen))
     (a, on, worst_on), (b, off, worst_off) = runs[True], runs[False]
     assert worst_off > 10 and worst_on == 0
     for name in ("energy.csv", "gauges.csv", "load.csv"):
         assert (a / name).read_bytes() == (b / name).read_bytes(), name
-    assert np.array_equal(on.model.damage, off.model.damage)
+    assert np.array_equal(on.model.edges.damage, off.model.edges.damage)
     assert np.array_equal(on.u, off.u)
     assert not floating.flushing()

@@ -29,12 +29,12 @@ def test_the_fused_cell_pass_changes_no_bit_of_a_fracturing_run(tmp_path, monkey
     (a, fused), (b, separate) = runs[True], runs[False]
     assert fused.f_int is None and separate.f_int is not None  # the two ways did run
     assert fused.contact.on and fused.contact.rebuilds > 0
-    assert (fused.model.damage >= 1).sum() > 50  # edges broke
+    assert (fused.model.edges.damage >= 1).sum() > 50  # edges broke
     if extra:
-        assert fused.step_changes > 0 and fused.w_friction > 0
+        assert fused.step.changes > 0 and fused.w_friction > 0
     for name in ("energy.csv", "gauges.csv", "load.csv"):
         assert (a / name).read_bytes() == (b / name).read_bytes(), name
-    assert np.array_equal(fused.model.damage, separate.model.damage)
+    assert np.array_equal(fused.model.edges.damage, separate.model.edges.damage)
     assert np.array_equal(fused.u, separate.u) and np.array_equal(fused.v, separate.v)
     with h5py.File(a / "fields.h5") as fa, h5py.File(b / "fields.h5") as fb:
         names = []

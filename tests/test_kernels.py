@@ -9,8 +9,8 @@ from numba import njit
 from pfdem.laws import cohesive as law
 from pfdem.laws.elasticity import (corotational_strain, cst_gradients, cst_internal_forces, cst_strain, lame,
                                    plane_strain_stress, strain_energy)
-from pfdem.solver import kernels
-from pfdem.solver.model import cohesive_slots
+from pfdem.solver.edges import cohesive_slots
+from pfdem.solver.kernels import arrays, bulk, cohesive, integrate
 
 
 def random_triangles(n, seed):
@@ -28,7 +28,7 @@ def test_linear_bulk_kernel_equals_the_numpy_cst():
     nodes = np.arange(120).reshape(40, 3)
     u = rng.normal(size=(120, 2)) * 1e-6
     f = np.zeros((120, 2))
-    kernels.bulk_forces(u, nodes, np.arange(40), grad, area, lam, mu, False, f)
+    bulk.bulk_forces(u, nodes, np.arange(40), grad, area, lam, mu, False, f)
     expected = -cst_internal_forces(grad, area, plane_strain_stress(cst_strain(grad, u[nodes]), lam, mu)).reshape(-1, 2)
     assert np.allclose(f, expected, rtol=1e-12, atol=1e-12 * np.abs(expected).max())
 
@@ -41,18 +41,18 @@ def test_corotational_kernel_is_the_small_strain_cst_for_small_motion_and_blind_
     nodes = np.arange(120).reshape(40, 3)
     u = rng.normal(size=(120, 2)) * 1e-9
     f_lin, f_rot = np.zeros((120, 2)), np.zeros((120, 2))
-    kernels.bulk_forces(u, nodes, np.arange(40), grad, area, lam, mu, False, f_lin)
-    kernels.bulk_forces(u, nodes, np.arange(40), grad, area, lam, mu, True, f_rot)
+    bulk.bulk_forces(u, nodes, np.arange(40), grad, area, lam, mu, False, f_lin)
+    bulk.bulk_forces(u, nodes, np.arange(40), grad, area, lam, mu, True, f_rot)
     assert np.allclose(f_rot, f_lin, rtol=1e-6, atol=1e-6 * np.abs(f_lin).max())
     # A finite deformation, then rotated rigidly by 2 rad: same strain, forces turned with it.
     u = rng.normal(size=(120, 2)) * 1e-4
     f_rot = np.zeros((120, 2))
-    kernels.bulk_forces(u, nodes, np.arange(40), grad, area, lam, mu, True, f_rot)
+    bulk.bulk_forces(u, nodes, np.arange(40), grad, area, lam, mu, True, f_rot)
     angle = 2.0
     rot = np.array([[np.cos(angle), -np.sin(angle)], [np.sin(angle), np.cos(angle)]])
     x_rot = (X + u) @ rot.T
     f_big = np.zeros((120, 2))
-    kernels.bulk_forces(x_rot - X, nodes, np.arange(40), grad, area, lam, mu, True, f_big)
+    bulk.bulk_forces(x_rot - X, nodes, np.arange(40), grad, area, lam, mu, True, f_big)
     assert np.allclose(f_big, f_rot @ rot.T, rtol=1e-9, atol=1e-9 * np.abs(f_rot).max())
     strain, _ = corotational_strain(grad, x_rot[nodes])
     small, _ = corotational_strain(grad, (X + u)[nodes])
@@ -77,7 +77,7 @@ def test_spinning_triangle_keeps_zero_stress_energy_and_angular_momentum():
 
     def force(u):
         f = np.zeros_like(u)
-        kernels.bulk_forces(u, nodes, np.arange(1), grad, area, lam, mu, True, f)
+        bulk.bulk_forces(u, nodes, np.arange(1), grad, area, lam, mu, True, f)
         return f
 
     def energy_and_momentum(u, v):
@@ -113,7 +113,7 @@ def edge_pass(u, node_a, node_b, n, t, length, current_frame, kn, ks, tn0, ts0, 
     stiffness = np.column_stack([np.broadcast_to(kn, ne), np.broadcast_to(ks, ne)]).astype(float)
     table = np.array([[tn0, ts0, g, g]])
     point_force, couple = np.zeros((2 * ne, 2)), np.zeros((ne, 2))
-    out = kernels.cohesive_forces(u, np.arange(ne), node_a, node_b, n, t, np.broadcast_to(length, ne).astype(float),
+    out = cohesive.cohesive_forces(u, np.arange(ne), node_a, node_b, n, t, np.broadcast_to(length, ne).astype(float),
                                   current_frame, stiffness, np.zeros(ne, np.int8), table, damage, dn, ds,
                                   np.ones(ne, bool), mode, point_force, couple, np.zeros((2, ne), np.int64))
     return point_force, couple, out
@@ -123,10 +123,18 @@ def edge_forces(u, node_a, node_b, *law_and_state):
     """The edge pass (:func:`edge_pass`), then its point forces gathered onto the nodes through the
     slot table, as the cell pass does. Returns (nodal forces, the kernel's return values)."""
     point_force, couple, out = edge_pass(u, node_a, node_b, *law_and_state)
-    slot, side = cohesive_slots(node_a, node_b, np.arange(len(node_a)), len(u))
-    f = np.zeros_like(u)
-    kernels.gather_edge_forces(np.arange(len(u)), slot, side, point_force, couple, f)
-    return f, out
+    return gathered(point_force, couple, node_a, node_b, len(u)), out
+
+
+def gathered(point_force, couple, node_a, node_b, nnodes):
+    """The edge pass's point forces on their nodes, in numpy: +T_k on the A node and -T_k on the B
+    node of point k = 2 e + p, and the frame's couple +Q n / 2 on both nodes at p = 0, -Q n / 2 at p = 1."""
+    f = np.zeros((nnodes, 2))
+    pf = point_force.reshape(-1, 2, 2)
+    q = couple[:, None, :] * np.array([1.0, -1.0])[None, :, None]
+    np.add.at(f, node_a, pf + q)
+    np.add.at(f, node_b, q - pf)
+    return f
 
 
 def paired_cells(seed):
@@ -223,10 +231,10 @@ def mixed_edges(rng, ne):
 
 
 def edge_by_edge_pass():
-    """kernels.cohesive_forces compiled with every run of edges taken edge by edge with the full
+    """cohesive.cohesive_forces compiled with every run of edges taken edge by edge with the full
     law (its vectorised block path never used)."""
-    py = kernels.cohesive_forces.py_func
-    scalar = types.FunctionType(py.__code__, {**vars(kernels), "SHORT_RUN": 2**62}, "edge_by_edge")
+    py = cohesive.cohesive_forces.py_func
+    scalar = types.FunctionType(py.__code__, {**vars(cohesive), "SHORT_RUN": 2**62}, "edge_by_edge")
     return njit(error_model="numpy")(scalar)
 
 
@@ -238,10 +246,10 @@ def test_the_blocked_edge_pass_is_the_edge_by_edge_pass_to_the_bit(current_frame
     the last bit: forces, couples, damage, separations, initiation modes, the events and the
     dissipated energy summed in the same order."""
     rng = np.random.default_rng(7)
-    ne = 3 * kernels.EDGE_BLOCK + 100
+    ne = 3 * cohesive.EDGE_BLOCK + 100
     edges = mixed_edges(rng, ne)
     keep = rng.random(ne) < 0.9
-    keep[kernels.EDGE_BLOCK // 2: 2 * kernels.EDGE_BLOCK] = True  # one run longer than a block
+    keep[cohesive.EDGE_BLOCK // 2: 2 * cohesive.EDGE_BLOCK] = True  # one run longer than a block
     active = np.flatnonzero(keep)
 
     def run(kernel):
@@ -256,7 +264,7 @@ def test_the_blocked_edge_pass_is_the_edge_by_edge_pass_to_the_bit(current_frame
             st["point_force"], st["couple"], events)
         return st, lost, list(events[0, :n_full]), list(events[1, :n_released])
 
-    blocked, lost, full, released = run(kernels.cohesive_forces)
+    blocked, lost, full, released = run(cohesive.cohesive_forces)
     single, ref_lost, ref_full, ref_released = run(edge_by_edge_pass())
     for name in single:
         assert np.array_equal(blocked[name], single[name], equal_nan=True), name
@@ -266,7 +274,7 @@ def test_the_blocked_edge_pass_is_the_edge_by_edge_pass_to_the_bit(current_frame
     # every path was taken: damage started, short runs and vectorised blocks, edges not listed untouched
     assert (blocked["init_mode"] >= 0).sum() > 0
     runs = np.diff(np.flatnonzero(np.diff(np.concatenate([[0], keep, [0]]))))[::2]
-    assert runs.min() < kernels.SHORT_RUN and runs.max() > kernels.EDGE_BLOCK
+    assert runs.min() < cohesive.SHORT_RUN and runs.max() > cohesive.EDGE_BLOCK
     assert np.isnan(blocked["point_force"][~np.repeat(keep, 2)]).all()
 
 
@@ -339,9 +347,9 @@ def test_a_cell_and_an_edge_at_rest_feel_no_force_to_the_last_bit():
     lam, mu = lame(np.full(40, 60e9), np.full(40, 0.25))
     nodes = np.arange(120).reshape(40, 3)
     f = np.zeros((120, 2))
-    kernels.bulk_forces(np.zeros((120, 2)), nodes, np.arange(40), grad, area, lam, mu, True, f)
+    bulk.bulk_forces(np.zeros((120, 2)), nodes, np.arange(40), grad, area, lam, mu, True, f)
     assert not f.any()
-    assert kernels.first_piola(0.0, 0.0, 0.0, 0.0, 70e9, 30e9, True) == (0.0, 0.0, 0.0, 0.0)
+    assert bulk.first_piola(0.0, 0.0, 0.0, 0.0, 70e9, 30e9, True) == (0.0, 0.0, 0.0, 0.0)
     X, n, t = edge_pair(np.random.default_rng(1))
     f, dn, ds, damage = current_frame_edge(np.zeros((4, 2)), X, n, t, np.array([0.3, 0.6]))
     assert not f.any() and not dn.any() and not ds.any()
@@ -357,18 +365,17 @@ def test_the_cell_pass_is_the_bulk_plus_the_gathered_edge_forces():
     point_force, couple, _ = edge_pass(u, node_a, node_b, n, t, 5e-4, True, 2e15, 1e15, 1e9, 1e9, 50.0, damage,
                                        np.zeros(40), np.zeros(40), np.full(40, -1, np.int8))
     slot, side = cohesive_slots(node_a, node_b, np.arange(20), 120)
-    f_edges, f_bulk = np.zeros((120, 2)), np.zeros((120, 2))
-    kernels.gather_edge_forces(np.arange(120), slot, side, point_force, couple, f_edges)
-    kernels.bulk_forces(u, nodes, np.arange(40), grad, area, lam, mu, True, f_bulk)
+    f_edges, f_bulk = gathered(point_force, couple, node_a, node_b, 120), np.zeros((120, 2))
+    bulk.bulk_forces(u, nodes, np.arange(40), grad, area, lam, mu, True, f_bulk)
     f = np.full((120, 2), np.nan)  # every node is assigned
-    kernels.cell_forces(u, np.arange(40), grad, area, lam, mu, True, slot, side, point_force, couple, f)
+    integrate.cell_forces(u, np.arange(40), grad, area, lam, mu, True, slot, side, point_force, couple, f)
     assert np.allclose(f, f_bulk + f_edges, rtol=1e-12, atol=1e-12 * np.abs(f_bulk).max())
     assert np.abs(f_edges).max() > 1e-3 * np.abs(f_bulk).max()  # the edges do contribute
 
 
 def test_the_stable_step_rows_are_the_numpy_element_stiffness_row_sums():
-    """kernels.stiffness_rows (the Gershgorin bound, without per-cell matrices) equals the row
-    sums of |A B^T D B| assembled in numpy, and adds 2 |w (K_n n n^T + K_s t t^T)| per point."""
+    """bulk.stiffness_rows (the Gershgorin bound, without per-cell matrices) equals the row sums of
+    |A B^T D B| assembled in numpy, and cohesive.spring_rows adds 2 |w (K_n n n^T + K_s t t^T)| per point."""
     from pfdem.laws.elasticity import cst_stiffness_row_sums
 
     _, rng, area, grad, nodes, node_a, node_b, n, t = paired_cells(13)
@@ -376,8 +383,8 @@ def test_the_stable_step_rows_are_the_numpy_element_stiffness_row_sums():
     stiffness = rng.uniform(1e14, 1e16, (20, 2))
     length = rng.uniform(1e-4, 1e-3, 20)
     rows, springs = np.zeros((120, 2)), np.zeros((120, 2))
-    kernels.stiffness_rows(np.arange(40), nodes, grad, area, lam, mu, np.arange(20), node_a, node_b, n, t, length,
-                           stiffness, rows, springs)
+    bulk.stiffness_rows(np.arange(40), nodes, grad, area, lam, mu, rows)
+    cohesive.spring_rows(np.arange(20), node_a, node_b, n, t, length, stiffness, springs)
     assert np.allclose(rows, cst_stiffness_row_sums(grad, area, lam, mu).reshape(-1, 2), rtol=1e-12)
     k = 0.5 * length[:, None, None] * (stiffness[:, 0, None, None] * n[:, :, None] * n[:, None, :]
                                        + stiffness[:, 1, None, None] * t[:, :, None] * t[:, None, :])
@@ -388,7 +395,7 @@ def test_the_stable_step_rows_are_the_numpy_element_stiffness_row_sums():
 
 
 def test_the_strain_energy_kernel_is_the_numpy_strain_energy():
-    """kernels.strain_energy (energy.csv's strain column, no temporaries) against the numpy CST:
+    """bulk.strain_energy (energy.csv's strain column, no temporaries) against the numpy CST:
     small motion, and a finite deformation turned by 2.5 rad (co-rotation: the same energy)."""
     xy, rng = random_triangles(40, 14)
     X = xy.reshape(-1, 2)
@@ -400,17 +407,17 @@ def test_the_strain_energy_kernel_is_the_numpy_strain_energy():
         u = rng.normal(size=(120, 2)) * scale
         strain, _ = corotational_strain(grad, (X + u)[nodes])
         expected = strain_energy(area, strain, plane_strain_stress(strain, lam, mu))
-        assert np.isclose(kernels.strain_energy(u, nodes, cells, grad, area, lam, mu, True), expected, rtol=1e-7)
+        assert np.isclose(bulk.strain_energy(u, nodes, cells, grad, area, lam, mu, True), expected, rtol=1e-7)
         small = cst_strain(grad, u[nodes])
-        assert np.isclose(kernels.strain_energy(u, nodes, cells, grad, area, lam, mu, False),
+        assert np.isclose(bulk.strain_energy(u, nodes, cells, grad, area, lam, mu, False),
                           strain_energy(area, small, plane_strain_stress(small, lam, mu)), rtol=1e-12)
         rot = np.array([[np.cos(2.5), -np.sin(2.5)], [np.sin(2.5), np.cos(2.5)]])
         turned = (X + u) @ rot.T - X
-        assert np.isclose(kernels.strain_energy(turned, nodes, cells, grad, area, lam, mu, True), expected, rtol=1e-7)
+        assert np.isclose(bulk.strain_energy(turned, nodes, cells, grad, area, lam, mu, True), expected, rtol=1e-7)
 
 
 def test_the_compiled_cohesive_energy_is_the_numpy_stored_energy_of_the_owned_edges():
-    """kernels.cohesive_energy, which the history rows use, against laws.cohesive.stored_energy:
+    """cohesive.cohesive_energy, which the history rows use, against laws.cohesive.stored_energy:
     tension and compression, intact and damaged points, edges of another rank left out."""
     rng = np.random.default_rng(11)
     ne = 500
@@ -421,13 +428,13 @@ def test_the_compiled_cohesive_energy_is_the_numpy_stored_energy_of_the_owned_ed
     owned = rng.random(ne) < 0.7
     per_point = law.stored_energy(dn, ds, damage, np.repeat(stiffness[:, 0], 2), np.repeat(stiffness[:, 1], 2))
     expected = (per_point * np.repeat(length / 2, 2)).reshape(-1, 2)[owned].sum()
-    got = kernels.cohesive_energy(dn, ds, damage, stiffness, length, owned)
+    got = cohesive.cohesive_energy(dn, ds, damage, stiffness, length, owned)
     assert expected > 0 and got == pytest.approx(expected, rel=1e-12)
-    assert kernels.cohesive_energy(dn, ds, damage, stiffness, length, np.zeros(ne, bool)) == 0.0
+    assert cohesive.cohesive_energy(dn, ds, damage, stiffness, length, np.zeros(ne, bool)) == 0.0
 
 
 def test_splice_inserts_as_numpy_insert_does():
-    """kernels.splice (the candidate list's growth) is np.insert for sorted positions: repeated
+    """arrays.splice (the candidate list's growth) is np.insert for sorted positions: repeated
     positions keep their values' order, and a position at the end appends."""
     rng = np.random.default_rng(3)
     for dtype in (np.int64, np.float64, np.bool_, np.int32):
@@ -435,7 +442,7 @@ def test_splice_inserts_as_numpy_insert_does():
             a = rng.integers(0, 9, n).astype(dtype)
             pos = np.sort(rng.integers(0, n + 1, m))
             values = rng.integers(0, 9, m).astype(dtype)
-            out = kernels.splice(a, pos, values)
+            out = arrays.splice(a, pos, values)
             assert out.dtype == a.dtype and np.array_equal(out, np.insert(a, pos, values))
 
 
@@ -445,6 +452,6 @@ def test_merge_sorted_is_the_sorted_union_with_the_new_entries_first_on_ties():
         a_key = np.sort(rng.integers(0, 50, n)).astype(np.int32)
         b_key = np.sort(rng.integers(0, 50, m)).astype(np.int32)
         a, b = rng.integers(0, 10**6, n), rng.integers(0, 10**6, m)
-        out, key = kernels.merge_sorted(a, a_key, b, b_key)
+        out, key = arrays.merge_sorted(a, a_key, b, b_key)
         order = np.lexsort((np.r_[np.ones(n), np.zeros(m)], np.r_[a_key, b_key]))  # by key, b first
         assert np.array_equal(key, np.r_[a_key, b_key][order]) and np.array_equal(out, np.r_[a, b][order])

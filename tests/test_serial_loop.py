@@ -6,6 +6,7 @@ from pfdem.mesh import build_mesh
 from pfdem.partition import distribute
 from pfdem.scene import load_scene
 from pfdem.solver.stepper import Simulation
+from tests.fragments import run
 
 COLLECTIVES = ("allreduce", "Allreduce", "reduce", "Reduce", "bcast", "Bcast", "gather", "allgather", "Allgather",
                "alltoall", "Alltoall", "barrier", "Barrier", "scatter", "Iallreduce", "send", "recv", "Abort")
@@ -37,10 +38,10 @@ def test_a_serial_run_makes_no_mpi_call_in_the_time_loop(tmp_path):
     assert comm.size == 1
     part = distribute(build_mesh(scene), MPI.COMM_WORLD, overlap=scene.contact.ghost_layers)
 
-    def arm(sim, t, u, v):
-        comm.armed = t > 0  # the t = 0 history row is written before the loop starts
+    def arm(state):
+        comm.armed = state.t > 0  # the t = 0 history row is written before the loop starts
 
-    sim = Simulation(scene, part, comm, monitor=arm)
-    sim.run(tmp_path)
+    sim = Simulation(scene, part, comm)
+    run(sim, tmp_path, probe=arm)
     assert sim.contact.on and sim.contact.rebuilds > 0  # contact did run in the loop
     assert comm.calls == [], sorted(set(comm.calls))

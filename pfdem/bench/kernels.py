@@ -47,39 +47,44 @@ def main() -> None:
     from pfdem.mesh import build_mesh
     from pfdem.partition import distribute
     from pfdem.scene import load_scene
-    from pfdem.solver import kernels
+    from pfdem.solver.kernels import bulk, integrate
     from pfdem.solver.model import Model
 
     scene = load_scene("paper-baseline", a.overrides)
     m = Model(scene, distribute(build_mesh(scene), MPI.COMM_WORLD))
+    coh, cells_now = m.edges, m.computed.cells
     u = np.random.default_rng(0).normal(size=(m.nnodes, 2)) * 1e-12
     f, v, du, vn = (np.zeros((m.nnodes, 2)) for _ in range(4))
     inv = np.ones(m.nnodes)
     ncell = len(m.bulk_cells)
-    print(f"cells {ncell}, cohesive edges {m.ncoh}, nodes {m.nnodes}")
-    if m.ncoh:
+    print(f"cells {ncell}, cohesive edges {coh.count}, nodes {m.nnodes}")
+    if coh.count:
         def edge_pass(damage):
-            return lambda: kernels.cohesive_forces(
-                u, m.edges_now, m.nodeA, m.nodeB, m.coh_n, m.coh_t, m.coh_length, m.corotational, m.coh_stiffness,
-                m.coh_law, m.law_table, damage, m.dn, m.ds, m.coh_owned, m.init_mode, m.point_force, m.couple,
-                m.events)
+            def run():
+                saved = coh.damage
+                coh.damage = damage
+                try:
+                    coh.forces(u, m.computed.edges, m.corotational)
+                finally:
+                    coh.damage = saved
+            return run
 
-        report("edge pass", timed(edge_pass(m.damage.copy())), m.ncoh, "edge")
-        report("  broken", timed(edge_pass(np.ones_like(m.damage))), m.ncoh, "edge")
-        cells = timed(lambda: kernels.cell_forces(u, m.cells_now, m.grad, m.area, m.lam, m.mu, m.corotational,
-                                                  m.slot, m.side, m.point_force, m.couple, f))
+        report("edge pass", timed(edge_pass(coh.damage.copy())), coh.count, "edge")
+        report("  broken", timed(edge_pass(np.ones_like(coh.damage))), coh.count, "edge")
+        cells = timed(lambda: integrate.cell_forces(u, cells_now, m.grad, m.area, m.lam, m.mu, m.corotational,
+                                                    coh.slot, coh.side, coh.point_force, coh.couple, f))
     else:
-        cells = timed(lambda: kernels.bulk_forces(u, m.cell_nodes, m.cells_now, m.grad, m.area, m.lam, m.mu,
-                                                  m.corotational, f))
+        cells = timed(lambda: bulk.bulk_forces(u, m.cell_nodes, cells_now, m.grad, m.area, m.lam, m.mu,
+                                               m.corotational, f))
     report("cell pass", cells, ncell, "cell")
-    if m.ncoh:
+    if coh.count:
         flags = np.zeros(len(m.cell_nodes), bool)
-        fused = timed(lambda: kernels.cell_step(u, v, vn, inv, m.cells_now, m.grad, m.area, m.lam, m.mu,
-                                                m.corotational, m.slot, m.side, m.point_force, m.couple, flags,
-                                                f, 1e-12, False, True))
+        fused = timed(lambda: integrate.cell_step(u, v, vn, inv, cells_now, m.grad, m.area, m.lam, m.mu,
+                                                  m.corotational, coh.slot, coh.side, coh.point_force, coh.couple,
+                                                  flags, f, 1e-12, False, True))
         report("fused cell", fused, ncell, "cell")
-    nodes = timed(lambda: (kernels.drift(m.advanced, u, v, du, 1e-12),
-                           kernels.kick(m.advanced, f, inv, v, vn, 1e-12)))
+    nodes = timed(lambda: (integrate.drift(m.advanced, u, v, du, 1e-12),
+                           integrate.kick(m.advanced, f, inv, v, vn, 1e-12)))
     report("drift+kick", nodes, len(m.advanced), "node")
     print(f"zeros       {1e3 * timed(lambda: np.zeros((m.nnodes, 2)))[0]:8.2f} ms")
 

@@ -33,6 +33,12 @@ import numpy as np
 from numba import njit, vectorize
 
 
+def penalty_stiffness(factor, youngs_modulus, size):
+    """The default penalty of an edge, K = factor E / h (Pa/m): the compliance the springs add
+    per unit length, 1 / (K h) = 1 / (factor E), is a fixed fraction of the bulk's."""
+    return factor * youngs_modulus / size
+
+
 def consistent_stiffness(stiffness, strength, g_min):
     """The penalty actually used: K = max(K, t0^2 / G_min), G_min = min(G_I, G_II).
 

@@ -3,10 +3,14 @@
 Two grids: ``bulk`` (triangles, each with its own three nodes; ``displacement`` and
 ``velocity`` on nodes, ``stress`` [sxx, syy, sxy], ``von_mises``, ``grain``,
 ``mineral`` on cells) and ``cohesive`` (one line per cohesive edge; ``damage``,
-``broken``, ``kind``). Every rank writes the rows of its owned cells and edges at its
-offset; each frame is flushed to disk and the XDMF index is rewritten (temporary name,
-then rename) as soon as the frame is complete, so a killed run keeps every frame
-written before.
+``broken``, ``kind``, ``mode``, ``failure_time``). Every rank writes the rows of its owned
+cells and edges at its offset, in serial id order; each frame is flushed to disk and the
+XDMF index is rewritten (temporary name, then rename) as soon as the frame is complete, so
+a killed run keeps every frame written before. Each attribute's XDMF number type follows
+its array's dtype.
+
+Creating a dataset is collective in parallel HDF5, so every rank writes every field of a
+grid, with no rows where it owns none (the cohesive grid exists when any rank has an edge).
 """
 
 from __future__ import annotations
@@ -16,17 +20,22 @@ from pathlib import Path
 
 import numpy as np
 
-from pfdem.output.xdmf import offsets, open_h5
+from pfdem.laws.elasticity import von_mises
+from pfdem.output.xdmf import number_type, offsets, open_h5
+from pfdem.solver.monitors import Every, Monitor, StepState
 
 
 class FieldWriter:
-    def __init__(self, out: Path, comm, cell_xy, cell_static: dict, edge_xy=None, edge_static: dict | None = None):
-        """``cell_xy`` (n, 3, 2): reference nodes of the owned cells in output order; ``edge_xy`` (m, 2, 2) likewise."""
+    """The two grids' datasets in ``fields.h5`` and their XDMF index (module docstring)."""
+
+    def __init__(self, out: Path, comm, cell_xy, cell_static: dict, edge_xy, edge_static: dict):
+        """``cell_xy`` (n, 3, 2): reference nodes of the owned cells in output order; ``edge_xy``
+        (m, 2, 2) likewise for the owned cohesive edges (m may be 0 on some ranks or all)."""
         self.comm, self.out = comm, out
         self.h5path, self.xdmf = out / "fields.h5", out / "fields.xdmf"
         self.n = len(cell_xy)
         self.start, self.total = offsets(comm, self.n)
-        self.has_edges = edge_xy is not None and comm.allreduce(len(edge_xy)) > 0
+        self.has_edges = comm.allreduce(len(edge_xy)) > 0
         self.f = open_h5(self.h5path, comm)
         self._rows("bulk/geometry", cell_xy.reshape(-1, 2), 3)
         self._rows("bulk/topology", (3 * self.start + np.arange(3 * self.n, dtype=np.int32)).reshape(-1, 3), 1)
@@ -37,10 +46,11 @@ class FieldWriter:
             self.estart, self.etotal = offsets(comm, self.m)
             self._rows("cohesive/geometry", edge_xy.reshape(-1, 2), 2, edge=True)
             self._rows("cohesive/topology", (2 * self.estart + np.arange(2 * self.m, dtype=np.int32)).reshape(-1, 2), 1, edge=True)
-            for k, v in (edge_static or {}).items():
+            for k, v in edge_static.items():
                 self._rows(f"cohesive/{k}", v, 1, edge=True)
-        self.cell_static, self.edge_static = list(cell_static), list(edge_static or {})
-        self.frames: list[tuple[float, dict, dict, dict]] = []  # time, node, cell and edge field shapes
+        self.cell_static = {k: v.dtype for k, v in cell_static.items()}
+        self.edge_static = {k: v.dtype for k, v in edge_static.items()}
+        self.frames: list[tuple[float, dict, dict, dict]] = []  # time, node, cell and edge fields' (shape, dtype)
         # Each frame's XDMF text per grid, made once: the index is rewritten whole after every
         # frame, and re-making every frame's text each time made a long run's output quadratic.
         self._grid_texts: dict[str, list[bytes]] = {"bulk": [], "cohesive": []}
@@ -64,9 +74,11 @@ class FieldWriter:
             for name, v in edge_fields.items():
                 self._rows(f"{base}/{name}", v, 1, edge=True)
         self.f.flush()
-        shapes = {n: (v.shape[1:] if v.ndim > 1 else ()) for n, v in {**node_fields, **cell_fields}.items()}
-        self.frames.append((t, {n: shapes[n] for n in node_fields}, {n: shapes[n] for n in cell_fields},
-                            {n: (v.shape[1:] if v.ndim > 1 else ()) for n, v in edge_fields.items()}))
+
+        def kinds(fields):
+            return {n: (v.shape[1:], v.dtype) for n, v in fields.items()}
+
+        self.frames.append((t, kinds(node_fields), kinds(cell_fields), kinds(edge_fields)))
         if self.comm.rank == 0:
             self._write_xdmf()
         if self.comm.size > 1:  # no MPI call in a serial time loop
@@ -80,7 +92,7 @@ class FieldWriter:
         d = " ".join(str(x) for x in dims)
         return f'<DataItem Dimensions="{d}" NumberType="{number}" Precision="{precision}" Format="HDF">{self.h5path.name}:/{path}</DataItem>'
 
-    def _attribute(self, name, path, center, rows, shape, number="Float", precision=8) -> str:
+    def _attribute(self, name, path, center, rows, shape, number, precision) -> str:
         kind = "Scalar" if not shape else ("Vector" if shape == (2,) else "Matrix")
         return (f'        <Attribute Name="{name}" AttributeType="{kind}" Center="{center}">'
                 f'{self._item(path, (rows,) + tuple(shape), number, precision)}</Attribute>\n')
@@ -92,13 +104,12 @@ class FieldWriter:
                 f'        <Topology TopologyType="{topo}" NumberOfElements="{rows}"{extra}>'
                 f'{self._item(f"{name}/topology", (rows, nodes_per), "Int", 4)}</Topology>\n'
                 f'        <Geometry GeometryType="XY">{self._item(f"{name}/geometry", (nodes_per * rows, 2), "Float", 8)}</Geometry>\n')
-        for s in static:
-            text += self._attribute(s, f"{name}/{s}", "Cell", rows, (), "Int", 4)
-        for n, shape in node_f.items():
-            text += self._attribute(n, f"frames/{k:06d}/{n}", "Node", nodes_per * rows, shape)
-        for n, shape in cell_f.items():
-            number, precision = ("Int", 4) if n == "broken" else ("Float", 8)
-            text += self._attribute(n, f"frames/{k:06d}/{n}", "Cell", rows, shape, number, precision)
+        for s, dtype in static.items():
+            text += self._attribute(s, f"{name}/{s}", "Cell", rows, (), *number_type(dtype))
+        for n, (shape, dtype) in node_f.items():
+            text += self._attribute(n, f"frames/{k:06d}/{n}", "Node", nodes_per * rows, shape, *number_type(dtype))
+        for n, (shape, dtype) in cell_f.items():
+            text += self._attribute(n, f"frames/{k:06d}/{n}", "Cell", rows, shape, *number_type(dtype))
         return text + "      </Grid>\n"
 
     def _write_xdmf(self) -> None:
@@ -120,3 +131,54 @@ class FieldWriter:
         tmp = self.xdmf.with_suffix(".xdmf.tmp")
         tmp.write_bytes(b"".join(parts))
         os.replace(tmp, self.xdmf)
+
+
+class Frames(Monitor):
+    """The field frames (module docstring), at every ``output.every`` of simulated time (0: the last
+    step only) and at t = 0. Collectives: the parallel HDF5 writes of each frame."""
+
+    writes = True
+
+    def __init__(self, out: Path, sim):
+        m, part, scene = sim.model, sim.part, sim.scene
+        self.model, self.fields = m, set(scene.output.fields)
+        owned = m.owned_cells[np.argsort(part.cell_id[m.owned_cells])]
+        self.cells = owned
+        self.nodes = m.cell_nodes[owned].ravel()
+        static = {"grain": part.cell_grain[owned].astype(np.int32), "mineral": part.cell_mineral[owned].astype(np.int32),
+                  "cell_id": part.cell_id[owned].astype(np.int32)}
+        coh = m.edges
+        oe = np.flatnonzero(coh.owned)
+        self.edges = oe[np.argsort(coh.id[oe])]
+        edge_static = {"kind": coh.kind[self.edges].astype(np.int32), "edge_id": coh.id[self.edges].astype(np.int32)}
+        self.writer = FieldWriter(out, sim.comm, part.cell_xy[owned], static, m.X[coh.node_a[self.edges]], edge_static)
+        self.schedule = Every(scene.output.every, zero_is_each_step=False)
+
+    def due(self, state: StepState) -> bool:
+        return self.schedule.due(state)
+
+    def __call__(self, state: StepState) -> None:
+        m, fields, cells = self.model, self.fields, self.cells
+        u, v = state.u, state.v
+        node_f, cell_f, edge_f = {}, {}, {}
+        if "displacement" in fields:
+            node_f["displacement"] = u[self.nodes]
+        if "velocity" in fields:
+            node_f["velocity"] = v[self.nodes]
+        if fields & {"stress", "von_mises"}:
+            _, _, stress = m.bulk_state(u, cells)
+            if "stress" in fields:
+                cell_f["stress"] = stress
+            if "von_mises" in fields:
+                cell_f["von_mises"] = von_mises(stress, m.nu[cells])
+        if self.writer.has_edges and "damage" in fields:
+            coh = m.edges
+            d = coh.edge_damage()[self.edges]
+            edge_f["damage"] = d
+            edge_f["broken"] = (d >= 1.0).astype(np.int32)
+            edge_f["mode"] = coh.edge_mode()[self.edges].astype(np.int32)
+            edge_f["failure_time"] = np.nan_to_num(coh.failure_time[self.edges], nan=-1.0)
+        self.writer.write(state.t, node_f, cell_f, edge_f)
+
+    def close(self) -> None:
+        self.writer.close()

@@ -1,65 +1,72 @@
-"""``summary.json``: the run's figures (keys may be added, none renamed)."""
+"""``summary.json``: the run's figures (keys may be added, none renamed).
+
+Each part of the run reports its own reduced figures: the integrator and its components
+(:meth:`pfdem.solver.stepper.Simulation.figures`: steps, fracture, zones, contact, active set),
+the monitors (the histories' energies and gauges), and the mesh (its counts, from the serial
+mesh on rank 0). This monitor adds the machine's figures (wall time, the loop's phases,
+memory) and writes the file on rank 0, whole, under a temporary name first.
+"""
 
 from __future__ import annotations
 
 import json
 import os
 import resource
+import time
 from pathlib import Path
 
 from mpi4py import MPI
 
 from pfdem import __version__
+from pfdem.solver.monitors import Monitor, StepState
 
 
-def write_summary(out: Path, sim, mesh, comm, wall_time: float, stepping_time_s: float, steps: int) -> dict:
-    fracture = sim.fracture_summary()
-    contact = sim.contact_summary()
-    zones = sim.zones()
-    cells = comm.allreduce(len(sim.model.owned_cells))
-    nodes = comm.allreduce(len(sim.model.advanced))
-    # The time loop's split (s, the slowest rank per phase) and the peak resident memory (MB, the
-    # largest rank): what `pfdem bench speed` reports.
-    timing = {k: comm.allreduce(v, op=MPI.MAX) for k, v in sim.clock.items()}
-    skipped = comm.allreduce(sim.active.skipped_cell_steps)
-    peak_mb = comm.allreduce(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0, op=MPI.MAX)
-    if comm.rank != 0:
-        return {}
-    k, u, c, d, w = sim.last_energies
-    coh = {"intragranular": mesh.count(0), "grain_boundary": mesh.count(1)} if sim.model.intrinsic else {"intragranular": 0, "grain_boundary": 0}
-    summary = {
-        "pfdem_version": __version__,
-        "scene": sim.scene.name,
-        "ranks": comm.size,
-        "cells": cells,
-        "nodes": nodes,
-        "cohesive_edges": coh,
-        "grains": mesh.grains_per_material(),
-        "dt": sim.dt_range[0] if sim.adaptive else sim.dt,
-        "dt_stable_estimate": sim.dt_stable,
-        "time_step": {"mode": sim.scene.solver.time_step, "dt_min": sim.dt_range[0], "dt_max": sim.dt_range[1],
-                      "mean_dt": sim.scene.t_end / max(steps, 1), "changes": sim.step_changes},
-        "steps": steps,
-        "t_end": sim.scene.t_end,
-        "wall_time_s": wall_time,
-        "stepping_time_s": stepping_time_s,
-        "cell_steps_per_s": cells * steps / max(stepping_time_s, 1e-12),
-        # Cell passes the active set skipped (cells at rest), as a share of cells x steps.
-        "active_set": {"enabled": sim.scene.solver.active_set,
-                       "skipped_cell_steps_fraction": skipped / max(cells * (steps + 1), 1)},
-        "flush_subnormals": sim.flush_applied,
-        "fracture": fracture,
-        "zones": zones,
-        "energy": {"external_work": w, "dissipated": d, "kinetic": k, "strain": u, "cohesive_elastic": c,
-                   "contact_elastic": sim.contact_energies[0], "contact": sim.contact_energies[1],
-                   "max_abs_balance_error": sim.max_abs_balance},
-        "gauges": {name: {"ppv_m_s": v} for name, v in sim.ppv.items()},
-        "raised_penalty_edges": sim.raised_edges,
-        "contact": contact,
-        "timing": {**timing, "other": max(0.0, stepping_time_s - sum(timing.values()))},
-        "peak_memory_mb": peak_mb,
-    }
-    tmp = out / "summary.json.tmp"
-    tmp.write_text(json.dumps(summary, indent=2) + "\n")
-    os.replace(tmp, out / "summary.json")
-    return summary
+def mesh_figures(mesh, intrinsic: bool) -> dict:
+    """summary.json's figures of the serial mesh: its cohesive edges by kind (none on a continuous
+    mesh) and its grains per mineral."""
+    coh = {"intragranular": mesh.count(0), "grain_boundary": mesh.count(1)} if intrinsic else \
+        {"intragranular": 0, "grain_boundary": 0}
+    return {"cohesive_edges": coh, "grains": mesh.grains_per_material()}
+
+
+class Summary(Monitor):
+    """Writes summary.json after the last step (module docstring). ``mesh`` holds
+    :func:`mesh_figures` on rank 0; ``started``: the run's start on the ``time.perf_counter`` clock;
+    ``sources``: the monitors whose figures it includes."""
+
+    reads_fields = False
+
+    def __init__(self, out: Path, sim, mesh: dict | None, started: float, sources: list[Monitor]):
+        self.out, self.sim, self.mesh, self.started, self.sources = out, sim, mesh, started, sources
+        self.written = {}
+
+    def start(self, state: StepState) -> None:
+        pass
+
+    def due(self, state: StepState) -> bool:
+        return False
+
+    def finish(self, sim) -> None:
+        comm = sim.comm
+        run = sim.figures()
+        parts = {}
+        for mon in self.sources:
+            parts.update(mon.figures())
+        # The time loop's split (s, the slowest rank per phase) and the peak resident memory (MB, the
+        # largest rank): what `pfdem bench speed` reports.
+        timing = {k: comm.allreduce(v, op=MPI.MAX) for k, v in sim.clock.items()}
+        peak_mb = comm.allreduce(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0, op=MPI.MAX)
+        if comm.rank != 0:
+            return
+        contact = run.pop("contact")
+        raised = run.pop("raised_penalty_edges")
+        summary = {"pfdem_version": __version__, "scene": sim.scene.name, "ranks": comm.size,
+                   "cells": run.pop("cells"), "nodes": run.pop("nodes"), **self.mesh,
+                   "wall_time_s": time.perf_counter() - self.started, **run, **parts,
+                   "raised_penalty_edges": raised, "contact": contact,
+                   "timing": {**timing, "other": max(0.0, run["stepping_time_s"] - sum(timing.values()))},
+                   "peak_memory_mb": peak_mb}
+        tmp = self.out / "summary.json.tmp"
+        tmp.write_text(json.dumps(summary, indent=2) + "\n")
+        os.replace(tmp, self.out / "summary.json")
+        self.written = summary

@@ -27,6 +27,21 @@ def open_h5(path: Path, comm):
     return h5py.File(path, "w")
 
 
+def number_type(dtype) -> tuple[str, int]:
+    """The XDMF NumberType and Precision of a numpy dtype: ("Int", 4) for int32, ("Float", 8) for
+    float64, and so on (UInt, Char for 1-byte integers)."""
+    dtype = np.dtype(dtype)
+    if dtype.kind == "f":
+        return "Float", dtype.itemsize
+    if dtype.kind in "iu" and dtype.itemsize == 1:
+        return ("Char" if dtype.kind == "i" else "UChar"), 1
+    if dtype.kind == "i":
+        return "Int", dtype.itemsize
+    if dtype.kind == "u":
+        return "UInt", dtype.itemsize
+    raise ValueError(f"no XDMF number type for {dtype}")
+
+
 def offsets(comm, count: int) -> tuple[int, int]:
     """(first row of this rank, total rows) for ``count`` rows per rank."""
     from mpi4py import MPI

@@ -32,7 +32,7 @@ import numpy as np
 from numba import njit
 
 from pfdem.mesh.topology import dual_graph
-from pfdem.solver.kernels import FAST, select
+from pfdem.solver.kernels.arrays import FAST, corner_nodes, merge_sorted, select
 
 
 @njit(**FAST)
@@ -132,6 +132,70 @@ def still_waiting(test, added, live):
     return out[:_keep_not_live(added, live, out, k)]
 
 
+def merged(now, now_rank, added, rank):
+    """``now`` (ordered by ``rank``, whose values at ``now`` are ``now_rank``) with the distinct
+    ``added`` not in it inserted in that order, those of negative rank left out; and the ranks."""
+    added = added[rank[added] >= 0]
+    r = rank[added]
+    order = np.argsort(r, kind="stable")
+    return merge_sorted(now, now_rank, added[order], r[order])
+
+
+class ComputeSet:
+    """The cells and edges the force passes run over, and the nodes the drift and the kick move:
+    every cell and edge of the rank, or those the active set has reached. Each list keeps the
+    order of the model's own (cells: ``bulk_cells``; edges: the order they are stored in)."""
+
+    def __init__(self, model):
+        self.model = model
+        self.only(model.bulk_cells, None)
+
+    def only(self, cells: np.ndarray, edges: np.ndarray | None) -> None:
+        """Restrict the force passes to these cells (of bulk_cells, in its order), these edges
+        (a mask over all edges; None: all) and the drift and kick to these cells' nodes. Edges
+        that have left the cohesive kernel stay out."""
+        self.cells = cells
+        self._cells_rank = self.model.cell_rank[cells]
+        self._edge_mask = edges
+        self.edges_left()
+        self._moving = None
+
+    def more(self, cells: np.ndarray, edges: np.ndarray) -> None:
+        """Grow the lists by these cells (ghosts left out) and these edges (made to act since; their
+        mask already says so; released ones left out), merged in in their orders."""
+        m = self.model
+        self.cells, self._cells_rank = merged(self.cells, self._cells_rank, cells, m.cell_rank)
+        if m.intrinsic and len(edges):
+            self.edges, self._edges_rank = merged(self.edges, self._edges_rank, edges, m.edges.kernel_rank)
+        self._moving = None
+
+    def edges_left(self) -> None:
+        """The edge list anew from the edges still in the cohesive kernel (after a release)."""
+        coh = self.model.edges
+        self.edges = coh.in_kernel if self._edge_mask is None else select(coh.in_kernel, self._edge_mask)
+        self._edges_rank = coh.kernel_rank[self.edges]
+
+    @property
+    def all_cells(self) -> bool:
+        return len(self.cells) == len(self.model.bulk_cells)
+
+    @property
+    def moving(self) -> np.ndarray:
+        """The nodes that may move: those of the computed cells (all advanced nodes when all
+        are). Formed when first asked for after a change of the cells: the fused cell pass
+        drifts and kicks its cells' nodes itself and needs no list."""
+        if self._moving is None:
+            m = self.model
+            if self.all_cells:
+                self._moving = m.advanced
+            elif m.intrinsic:
+                self._moving = corner_nodes(self.cells)
+            else:
+                nodes = np.unique(m.cell_nodes[self.cells])
+                self._moving = nodes[m.part.vertex_owned[nodes]]
+        return self._moving
+
+
 class ActiveSet:
     """The live and active cells of one rank, and the model's force passes restricted to them."""
 
@@ -144,14 +208,15 @@ class ActiveSet:
             return
         self.intrinsic = m.intrinsic
         if m.intrinsic:
-            cells_edges = np.concatenate([m.coh_cells[:, 0], m.coh_cells[:, 1]])
-            edge_ids = np.concatenate([np.arange(m.ncoh), np.arange(m.ncoh)])
+            coh = m.edges
+            cells_edges = np.concatenate([coh.cells[:, 0], coh.cells[:, 1]])
+            edge_ids = np.concatenate([np.arange(coh.count), np.arange(coh.count)])
             order = np.argsort(cells_edges, kind="stable")
             self.edge_ptr = np.zeros(ncell + 1, np.int64)
             np.cumsum(np.bincount(cells_edges, minlength=ncell), out=self.edge_ptr[1:])
             self.edge_of = edge_ids[order].astype(np.int32)
             # Cells across a cohesive edge: the dual graph of the local cells.
-            self.nbr_ptr, nbr = dual_graph(m.coh_cells, ncell)
+            self.nbr_ptr, nbr = dual_graph(coh.cells, ncell)
             self.nbr = nbr.astype(np.int32)
         else:
             # Cells sharing a vertex: the pattern of C C^T, C the cell-vertex incidence.
@@ -168,11 +233,11 @@ class ActiveSet:
         self.live = np.zeros(ncell, bool)
         self.active = np.zeros(ncell, bool)
         self.tested = np.zeros(ncell, bool)
-        self.edge_on = np.zeros(max(m.ncoh, 0), bool)
+        self.edge_on = np.zeros(m.edges.count, bool)
         self.is_ghost = ~part.owned
         self.ncell = ncell
         # What the last marks changed (cells made active, cells to test, edges made to act).
-        self.grown = np.empty((3, max(ncell, m.ncoh, 1)), np.int32)
+        self.grown = np.empty((3, max(ncell, m.edges.count, 1)), np.int32)
         self.count = np.zeros(3, np.int64)
         self.nlive = 0
         self.test = None
@@ -203,14 +268,21 @@ class ActiveSet:
 
     def count_skipped(self) -> None:
         if self.on:
-            self.skipped_cell_steps += len(self.model.bulk_cells) - len(self.model.cells_now)
+            self.skipped_cell_steps += len(self.model.bulk_cells) - len(self.model.computed.cells)
+
+    def figures(self, comm, cells: int, steps: int) -> dict:
+        """summary.json ``active_set`` (collective): whether it was asked for, and the cell passes it
+        skipped (cells at rest) as a share of cells x (steps + 1) force evaluations."""
+        skipped = comm.allreduce(self.skipped_cell_steps)
+        return {"enabled": self.model.scene.solver.active_set, "skipped_cell_steps_fraction":
+                skipped / max(cells * (steps + 1), 1)}
 
     def _apply(self) -> None:
         """Hand the model its cells, edges and nodes, and list the cells to test next step: the
         first time from the masks, then by merging in what the marks since have added."""
         m = self.model
         if self.nlive == self.ncell:  # every local cell moves: compute everything from now on
-            m.compute_only(m.bulk_cells, None)
+            m.computed.only(m.bulk_cells, None)
             self.on = False
             return
         n_cells, n_tested, n_edges = self.count
@@ -219,9 +291,9 @@ class ActiveSet:
             # The other rank may move any ghost: ghosts are tested until live.
             self.test, self.nlive = waiting_cells(self.tested, self.live, self.is_ghost)
             keep = self.active if self.intrinsic else self.live
-            m.compute_only(select(m.bulk_cells, keep), self.edge_on if self.intrinsic else None)
+            m.computed.only(select(m.bulk_cells, keep), self.edge_on if self.intrinsic else None)
             return
         self.test = still_waiting(self.test, self.grown[1, :n_tested], self.live)
         # Continuous mesh: a cell is made active only as it becomes live, so the added cells
         # are the computed ones in both kinds of mesh.
-        m.compute_more(self.grown[0, :n_cells], self.grown[2, :n_edges])
+        m.computed.more(self.grown[0, :n_cells], self.grown[2, :n_edges])

@@ -47,7 +47,9 @@ import numpy as np
 
 from pfdem.errors import PfdemError
 from pfdem.mesh.topology import BOREHOLE, LOCAL_EDGES, OUTER
-from pfdem.solver import kernels, search
+from pfdem.solver import search
+from pfdem.solver.kernels.arrays import splice
+from pfdem.solver.kernels.contact import contact_forces
 
 
 class PartitionContactError(PfdemError):
@@ -102,7 +104,10 @@ class Contact:
 
     def __init__(self, scene, model, part, comm):
         c = scene.contact
-        self.enabled = contact_applies(scene) and model.ncoh > 0
+        # Whether any rank has cohesive edges: a decision every rank must take alike (one rank may
+        # own none, and contact's collectives would then not match).
+        self.enabled = contact_applies(scene) and comm.allreduce(model.edges.count) > 0
+        self.name = c.model if self.enabled else "none"
         self.model, self.part, self.comm = model, part, comm
         self.friction = c.friction
         self.factor = c.stiffness_factor
@@ -131,15 +136,16 @@ class Contact:
         k = local_edge_index(part.cell_vertices[cells], part.edge_vertices[bnd, 0], part.edge_vertices[bnd, 1])
         np.bitwise_or.at(self.mask, cells, np.left_shift(1, k))
         # Each cohesive edge's side in its two cells: its faces once it is fully damaged.
-        ca, cb = m.coh_cells[:, 0], m.coh_cells[:, 1]
-        vp, vq = m.coh_vertices[:, 0], m.coh_vertices[:, 1]
+        coh = m.edges
+        ca, cb = coh.cells[:, 0], coh.cells[:, 1]
+        vp, vq = coh.vertices[:, 0], coh.vertices[:, 1]
         self.coh_sides = np.stack([local_edge_index(part.cell_vertices[ca], vp, vq),
                                    local_edge_index(part.cell_vertices[cb], vp, vq)], axis=1).astype(np.int8)
         # Cohesive edges by the pair of cells they join, and whether each is still in the kernel.
-        key = self._cell_pair_key(m.coh_cells[:, 0], m.coh_cells[:, 1])
+        key = self._cell_pair_key(ca, cb)
         self.bond_order = np.argsort(key)
         self.bond_key = key[self.bond_order]  # sorted; bond_order maps back to edges
-        self.bond_active = np.ones(m.ncoh, bool)
+        self.bond_active = np.ones(coh.count, bool)
         self.cell_E = m.E.copy()
         self.mass = np.repeat(m.rho * m.area / 3, 3)  # every local node, ghosts included
         lengths = np.linalg.norm(np.diff(part.cell_xy[:, [0, 1, 2, 0]], axis=1), axis=2)
@@ -172,7 +178,7 @@ class Contact:
         ncell = len(part.cell_id)
         self.owner = np.full(ncell, comm.rank, np.int64)
         self.holders = np.full(ncell, 1 << comm.rank, np.int64)
-        self.sf = None
+        self.points = None
         self.ghost_cells = np.flatnonzero(~part.owned)
         if comm.size == 1:
             return
@@ -180,47 +186,36 @@ class Contact:
             raise RuntimeError("contact supports at most 62 ranks (holder bit masks)")
         from mpi4py import MPI
 
-        dm = part.dm
-        pstart, pend = dm.getChart()
-        self.sf = dm.getPointSF()
-        _, leaves, remote = self.sf.getGraph()
-        leaves = np.asarray(leaves, np.int64)
-        remote = np.asarray(remote, np.int64).reshape(-1, 2)
+        points = self.points = part.points
+        leaves, owners = points.leaves, points.owners
         is_cell = leaves < ncell
-        self.owner[leaves[is_cell]] = remote[is_cell, 0]
+        self.owner[leaves[is_cell]] = owners[is_cell, 0]
         # Ghost holders report to the owner (bitwise or), and the owner tells every holder.
-        leafdata = np.zeros(pend - pstart, np.int64)
+        leafdata = np.zeros(points.size, np.int64)
         leafdata[leaves] = 1 << comm.rank
-        rootdata = np.zeros(pend - pstart, np.int64)
+        rootdata = np.zeros(points.size, np.int64)
         rootdata[:ncell] = np.where(part.owned, 1 << comm.rank, 0)
-        self.sf.reduceBegin(MPI.INT64_T, leafdata, rootdata, MPI.BOR)
-        self.sf.reduceEnd(MPI.INT64_T, leafdata, rootdata, MPI.BOR)
-        leafdata = rootdata.copy()
-        self.sf.bcastBegin(MPI.INT64_T, rootdata, leafdata, MPI.REPLACE)
-        self.sf.bcastEnd(MPI.INT64_T, rootdata, leafdata, MPI.REPLACE)
-        self.holders = leafdata[:ncell].copy()
-        self._root = np.zeros(pend - pstart, np.int64)
-        self._leaf = np.zeros(pend - pstart, np.int64)
+        points.reduce(leafdata, rootdata, MPI.BOR)
+        self.holders = points.broadcast(rootdata)[:ncell].copy()
+        self._root = np.zeros(points.size, np.int64)
+        self._leaf = np.zeros(points.size, np.int64)
 
     def _exchange_masks(self):
         """Ghost cells take their owners' free-edge masks."""
-        from mpi4py import MPI
-
         n = len(self.mask)
         self._root[:n] = self.mask
         self._leaf[:n] = self.mask
-        self.sf.bcastBegin(MPI.INT64_T, self._root, self._leaf, MPI.REPLACE)
-        self.sf.bcastEnd(MPI.INT64_T, self._root, self._leaf, MPI.REPLACE)
+        self.points.broadcast(self._root, self._leaf)
         self.mask[:] = self._leaf[:n]
 
     # ---------------------------------------------------------------- release
     def mark_damaged(self, edges: np.ndarray) -> None:
         """Both sides of these fully damaged edges become contact faces."""
-        m = self.model
-        cells = m.coh_cells[edges].ravel()
+        coh = self.model.edges
+        cells = coh.cells[edges].ravel()
         before = self.mask[cells].copy()
         for side in range(2):
-            np.bitwise_or.at(self.mask, m.coh_cells[edges, side], np.left_shift(1, self.coh_sides[edges, side].astype(np.int64)))
+            np.bitwise_or.at(self.mask, coh.cells[edges, side], np.left_shift(1, self.coh_sides[edges, side].astype(np.int64)))
         changed = cells[self.mask[cells] != before]
         self.new_faces.append(changed)
         self.masks_changed |= len(changed) > 0
@@ -260,7 +255,7 @@ class Contact:
         if rebuild is None:
             rebuild, _ = self.local_needs(u)
             masks_changed = True
-        if self.sf is not None and masks_changed:
+        if self.points is not None and masks_changed:
             ghosts = self.ghost_cells
             before = self.mask[ghosts].copy()
             self._exchange_masks()
@@ -340,7 +335,7 @@ class Contact:
         grown = self._surface_layer(np.unique(np.concatenate(self.new_faces)))
         added = grown[~sorted_member(self.layer, grown)]
         if len(added):
-            layer = kernels.splice(self.layer, np.searchsorted(self.layer, added), added)
+            layer = splice(self.layer, np.searchsorted(self.layer, added), added)
             _, x, local = self._layer_positions(layer, u)
             new = np.searchsorted(layer, added)  # positions of the added cells in the layer
             new_nodes = local[new].ravel()
@@ -359,8 +354,8 @@ class Contact:
                 a, b, key = a[fresh], b[fresh], key[fresh]
                 pos = np.searchsorted(self.pair_key, key)
                 for name, value in self._pair_data(a, b).items():
-                    setattr(self, name, kernels.splice(getattr(self, name), pos, value))
-                self.pair_key = kernels.splice(self.pair_key, pos, key)
+                    setattr(self, name, splice(getattr(self, name), pos, value))
+                self.pair_key = splice(self.pair_key, pos, key)
             self.layer = layer
             new_layer_nodes = m.cell_nodes[added].ravel()
             self.contact_nodes = np.concatenate([self.contact_nodes, new_layer_nodes])
@@ -382,7 +377,7 @@ class Contact:
         m = self.model
         if not self.skip_apart:
             self.clearance.fill(-np.inf)
-        potential, dissipated, unmirrored, tested, skipped = kernels.contact_forces(
+        potential, dissipated, unmirrored, tested, skipped = contact_forces(
             u, m.X, du, self.pair_a, self.pair_b, self.pair_bond, self.bond_active, self.pair_kappa, m.cell_nodes,
             m.is_advanced, self.counted, self.trusted, self.mass, self.friction, dt, self.moved, self.clearance,
             self.slack, f)
@@ -391,6 +386,22 @@ class Contact:
         self.skipped += skipped
         self.potential = potential
         return dissipated
+
+    def figures(self, released: int) -> dict:
+        """summary.json ``contact`` (collective): the edges released to contact (``released`` of them
+        owned here), the largest candidate list, the searches and their time, and the pair
+        evaluations: made, and skipped as apart (each rank's lists summed over the steps)."""
+        from mpi4py import MPI
+
+        comm = self.comm
+
+        def red(x, op=MPI.SUM):
+            return comm.allreduce(x, op=op) if comm.size > 1 else x
+
+        return {"model": self.name, "released_edges": red(released), "max_candidate_pairs": red(self.max_pairs),
+                "rebuilds": red(self.rebuilds, MPI.MAX), "additions": red(self.additions, MPI.MAX),
+                "search_time_s": red(self.search_time, MPI.MAX), "pair_evaluations": red(self.evaluated),
+                "pairs_skipped_apart": red(self.skipped)}
 
     def stiffness_rows(self) -> np.ndarray:
         """Gershgorin row bound, per node, of the contact springs that may act on it: a shallow

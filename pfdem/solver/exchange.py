@@ -13,29 +13,25 @@ from __future__ import annotations
 
 import numpy as np
 
+from pfdem.parallel import broadcast
 
-def value_star_forest(dm, comm, start: int, end: int, per_point: int):
+
+def value_star_forest(points, comm, start: int, end: int, per_point: int):
     """A star forest over per-point value arrays: the points [start, end) of a stratum carry
     ``per_point`` values each, stored point by point from index 0 (point p at (p - start) *
     per_point). Leaves: the ghost points' values; roots: their owners' (found by
-    broadcasting each owned point's position in its stratum over the point star forest, as
-    strata may start at different points on different ranks)."""
-    from mpi4py import MPI
+    broadcasting each owned point's position in its stratum over the point star forest
+    ``points``, a :class:`~pfdem.parallel.PointForest`, as strata may start at different points
+    on different ranks)."""
     from petsc4py import PETSc
 
-    point_sf = dm.getPointSF()
-    pstart, pend = dm.getChart()
-    _, leaves, remote = point_sf.getGraph()
-    leaves = np.asarray(leaves, np.int64)
-    remote = np.asarray(remote, np.int64).reshape(-1, 2)
-    root = np.full(pend - pstart, -1, np.int64)
+    root = np.full(points.size, -1, np.int64)
     root[start:end] = np.arange(end - start)
-    leaf = root.copy()
-    point_sf.bcastBegin(MPI.INT64_T, root, leaf, MPI.REPLACE)
-    point_sf.bcastEnd(MPI.INT64_T, root, leaf, MPI.REPLACE)
+    leaf = points.broadcast(root)
+    leaves, owners = points.leaves, points.owners
     mine = (leaves >= start) & (leaves < end)
     ghost = leaves[mine] - start  # position in this rank's stratum
-    owner_rank = remote[mine, 0]
+    owner_rank = owners[mine, 0]
     owner_pos = leaf[leaves[mine]]  # position in the owner's stratum
     k = np.arange(per_point)
     local = (per_point * ghost[:, None] + k).ravel()
@@ -54,8 +50,6 @@ class GhostExchange:
         self.active = comm.size > 1
         if not self.active:
             return
-        from mpi4py import MPI
-
         dm = model.part.dm
         if model.intrinsic:
             (start, end), per_point = dm.getHeightStratum(0), 6
@@ -63,14 +57,10 @@ class GhostExchange:
             (start, end), per_point = dm.getDepthStratum(0), 2
         if per_point * (end - start) != 2 * model.nnodes:
             raise RuntimeError("the node values do not match the mesh's points")
-        self.sf, self.ghost_values = value_star_forest(dm, comm, start, end, per_point)
-        self.double = MPI.DOUBLE
-        self.replace = MPI.REPLACE
+        self.sf, self.ghost_values = value_star_forest(model.part.points, comm, start, end, per_point)
 
     def refresh(self, values: np.ndarray) -> None:
         """Overwrite the ghost rows of ``values`` (nnodes, 2, C-contiguous) with their owners' values."""
         if not self.active:
             return
-        flat = values.reshape(-1)
-        self.sf.bcastBegin(self.double, flat, flat, self.replace)
-        self.sf.bcastEnd(self.double, flat, flat, self.replace)
+        broadcast(self.sf, values.reshape(-1), values.reshape(-1))

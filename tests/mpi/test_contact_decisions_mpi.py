@@ -53,10 +53,10 @@ def test_a_face_broken_on_one_rank_reaches_the_ghost_copies_on_the_other():
     # Rank 0 alone breaks an edge between two of its own cells that rank 1 holds as ghosts.
     chosen = -1
     if comm.rank == 0:
-        both_owned = part.owned[m.coh_cells].all(1)
-        on_rank_1 = ((contact.holders[m.coh_cells] >> 1) & 1).astype(bool).all(1)
+        both_owned = part.owned[m.edges.cells].all(1)
+        on_rank_1 = ((contact.holders[m.edges.cells] >> 1) & 1).astype(bool).all(1)
         chosen = int(np.flatnonzero(both_owned & on_rank_1)[0])
-        cells = part.cell_id[m.coh_cells[chosen]].tolist()
+        cells = part.cell_id[m.edges.cells[chosen]].tolist()
         contact.mark_damaged(np.array([chosen]))
     cells = comm.bcast(cells if comm.rank == 0 else None)
     before = masks_by_cell(contact, part)

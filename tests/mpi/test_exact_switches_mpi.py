@@ -34,9 +34,9 @@ def same_both_ways(monkeypatch, owner, switch, t_end):
     runs = twin_runs(work, mesh, scene, lambda on: monkeypatch.setattr(owner, switch, on))
     (a, on), (b, off) = runs[True], runs[False]
     same = np.array_equal(on.u, off.u) and np.array_equal(on.v, off.v)
-    same = same and np.array_equal(on.model.damage, off.model.damage)
+    same = same and np.array_equal(on.model.edges.damage, off.model.edges.damage)
     assert comm.allreduce(int(same), op=MPI.MIN) == 1
-    broke = comm.allreduce(int((on.model.damage >= 1).sum()))
+    broke = comm.allreduce(int((on.model.edges.damage >= 1).sum()))
     assert broke > 50 and comm.allreduce(int(on.contact.on), op=MPI.MIN) == 1
     if comm.rank == 0:
         for name in ("energy.csv", "gauges.csv", "load.csv"):

@@ -1,0 +1,96 @@
+"""What every compiled kernel of the time loop shares: the compile options, unsigned indexing, and
+the array helpers of the active set and the contact search (selections, sorted insertions).
+
+The passes index with unsigned integers: numba then leaves out the negative-index wrap-around
+of each access. The helpers here are pure array operations, free of any law.
+"""
+
+from __future__ import annotations
+
+import llvmlite.binding as llvm
+import numpy as np
+from numba import njit
+
+#: Compiled as numpy does (no ZeroDivisionError checks): every division in these kernels is by
+#: a quantity that the setup keeps nonzero (areas, lengths, strengths, masses).
+FAST = dict(cache=True, error_model="numpy")
+
+# The time loop's passes index with unsigned integers (np.uint64): numba then leaves out the
+# negative-index wrap-around of every array access, about 9 % of each pass (measured). Mixed
+# signed and unsigned arithmetic would turn into floats in numba, hence ``e + e`` and
+# ``U1 = np.uint64(1)`` rather than ``2 * e + 1``.
+U1 = np.uint64(1)
+U2 = np.uint64(2)
+
+
+def vectorised(signature):
+    """``njit(signature)`` compiled now, with LLVM allowed more run-time checks of a loop's index
+    arithmetic than its default 16 (the 2 e + 1, 4 e + 3 of interleaved arrays need more; LLVM
+    has had the option since 3.7), and the default restored at once, so that no other loop of
+    the process is compiled differently."""
+    def compile_now(fn):
+        llvm.set_option("", "-vectorize-scev-check-threshold=128")
+        try:
+            return njit(signature, **FAST)(fn)
+        finally:
+            llvm.set_option("", "-vectorize-scev-check-threshold=16")
+    return compile_now
+
+
+@njit(**FAST)
+
+
+def select(index, mask):
+    """index[mask[index]] in one pass."""
+    out = np.empty(len(index), index.dtype)
+    k = 0
+    for i in index:
+        if mask[i]:
+            out[k] = i
+            k += 1
+    return out[:k]
+
+
+@njit(**FAST)
+
+
+def splice(a, pos, values):
+    """np.insert(a, pos, values) for a 1-D array and non-decreasing positions in [0, len(a)]
+    (not checked; the callers' come from np.searchsorted of sorted keys): values[j] goes
+    before a[pos[j]] (after the end for pos[j] = len(a)). The runs of a between the positions
+    are block copies, so a long array with a few insertions costs about one memory copy."""
+    out = np.empty(len(a) + len(values), a.dtype)
+    i = k = 0
+    for j in range(len(values)):
+        p = pos[j]
+        out[k:k + p - i] = a[i:p]
+        k += p - i
+        i = p
+        out[k] = values[j]
+        k += 1
+    out[k:] = a[i:]
+    return out
+
+
+@njit(**FAST)
+
+
+def merge_sorted(a, a_key, b, b_key):
+    """Merge two lists ordered by their keys (a_key, b_key ascending) into one, with its keys;
+    on equal keys b's entries come first. Each b entry is placed by binary search in a_key and
+    the runs of a between them are block copies (b is the short list: what joins a long one)."""
+    pos = np.searchsorted(a_key, b_key)  # before the first a entry with a key >= its own
+    return splice(a, pos, b), splice(a_key, pos, b_key)
+
+
+@njit(**FAST)
+
+
+def corner_nodes(cells):
+    """The nodes 3c, 3c + 1, 3c + 2 of the given cells (a node per cell corner)."""
+    out = np.empty(3 * len(cells), cells.dtype)
+    for i in range(len(cells)):
+        for k in range(3):
+            out[3 * i + k] = 3 * cells[i] + k
+    return out
+

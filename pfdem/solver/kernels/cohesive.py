@@ -1,0 +1,322 @@
+"""The cohesive edges: the per-point forces and damage of the intrinsic law, the couple of the
+current frame, the energy the springs hold, and the per-node gather of the point forces.
+
+With a node per cell corner, the edge pass leaves each integration point's force in a
+per-point array, and the cell pass (:mod:`pfdem.solver.kernels.integrate`) gives every node
+the forces of its (at most two) points, read through a fixed per-node slot table. No force
+is scattered, so the passes can run over the edges and cells in any order (and over any
+subset, the active set), while each node still sums the same terms in the same order on any
+number of ranks. The law is :mod:`pfdem.laws.cohesive`, whose scalar functions are inlined.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from pfdem.laws.cohesive import beyond_strength, damage_from_ratio, initiation_ratio, normal_scalar, shear_scalar
+from pfdem.solver.kernels.arrays import FAST, U1, U2, vectorised
+
+@njit(**FAST)
+
+
+def cohesive_energy(dn, ds, damage, stiffness, length, owned):
+    """Elastic energy held by the owned edges' springs: sum over their points of
+    (t_n d_n + t_s d_s) / 2 * w, w = L / 2 (:func:`pfdem.laws.cohesive.stored_energy`)."""
+    total = 0.0
+    for e in range(len(owned)):
+        if owned[e]:
+            kn, ks, w = stiffness[e, 0], stiffness[e, 1], 0.5 * length[e]
+            for k in range(2 * e, 2 * e + 2):
+                tn = normal_scalar(dn[k], damage[k], kn)
+                ts = shear_scalar(ds[k], damage[k], ks)
+                total += 0.5 * (tn * dn[k] + ts * ds[k]) * w
+    return total
+
+
+@njit(inline="always", **FAST)
+
+
+def edge_share(n, slot, side, point_force, couple):
+    """The cohesive force on node n: over its (at most two) integration points k = 2 e + p,
+    side * T_k + (+1 at p = 0, -1 at p = 1) * Q_e, slot by slot (a fixed order on any rank)."""
+    fx = fy = 0.0
+    for s in range(2):
+        listed = slot[n, s]
+        if listed >= 0:
+            k, e = np.uint64(listed), np.uint64(listed >> 1)
+            sp = 1.0 - 2.0 * (listed & 1)
+            fx += side[n, s] * point_force[k, 0] + sp * couple[e, 0]
+            fy += side[n, s] * point_force[k, 1] + sp * couple[e, 1]
+    return fx, fy
+
+
+#: Edges per block of the edge pass: its six scratch rows (24 KB) stay in the L1 cache.
+EDGE_BLOCK = 512
+#: Runs of fewer consecutive edges than this go edge by edge, with the full law.
+SHORT_RUN = 16
+
+
+@njit(inline="always", **FAST)
+
+
+def _current_frame(length, nx, ny, tx, ty, hx, hy):
+    """An edge's current frame from its reference one and h, half the change of its mid-line:
+    m = L t_0 + h, t = m / |m|, n turned from t as n_0 from t_0. Returns (n, t, 1 / |m|)."""
+    mx = length * tx + hx
+    my = length * ty + hy
+    side = nx * ty - ny * tx  # +1 when n = (t_y, -t_x)
+    inv_len = 1.0 / math.sqrt(mx * mx + my * my)
+    tx, ty = mx * inv_len, my * inv_len
+    return side * ty, -side * tx, tx, ty, inv_len
+
+
+@njit(inline="always", **FAST)
+
+
+def _point_force(d_n, d_s, damage, kn, ks, w, nx, ny, tx, ty):
+    """The force of a point of weight w on its A node: T = w (t_n n + t_s t)."""
+    tn = normal_scalar(d_n, damage, kn) * w
+    ts = shear_scalar(d_s, damage, ks) * w
+    return tn * nx + ts * tx, tn * ny + ts * ty
+
+
+@njit(inline="always", **FAST)
+
+
+def _couple_share(d_n, d_s, damage, kn, ks, w):
+    """A point's share of Q |m| in :func:`cohesive_forces`: w d_n d_s (K_s (1 - D) - K_n (1 - D [d_n > 0]))."""
+    open_n = kn * (1.0 - damage) if d_n > 0.0 else kn
+    return w * d_n * d_s * (ks * (1.0 - damage) - open_n)
+
+
+@njit(**FAST)
+
+
+def _edge_jumps(u, node_a, node_b, first, count, jump):
+    """Rows of ``jump`` for edges first .. first + count - 1: the jumps u_B - u_A at the two points
+    (x0, y0, x1, y1) and half the change of the mid-line, ((u_A + u_B)_1 - (u_A + u_B)_0) / 2 (x, y)."""
+    for j in range(count):
+        e = np.uint64(first + j)
+        a0, a1 = np.uint64(node_a[e, 0]), np.uint64(node_a[e, 1])
+        b0, b1 = np.uint64(node_b[e, 0]), np.uint64(node_b[e, 1])
+        jump[0, j] = u[b0, 0] - u[a0, 0]
+        jump[1, j] = u[b0, 1] - u[a0, 1]
+        jump[2, j] = u[b1, 0] - u[a1, 0]
+        jump[3, j] = u[b1, 1] - u[a1, 1]
+        jump[4, j] = 0.5 * (u[a1, 0] + u[b1, 0] - u[a0, 0] - u[b0, 0])
+        jump[5, j] = 0.5 * (u[a1, 1] + u[b1, 1] - u[a0, 1] - u[b0, 1])
+
+
+_F8 = "float64[::1]"
+
+
+@vectorised(f"void(int64, int64, {_F8}, {_F8}, {_F8}, boolean, {_F8}, int8[::1], UniTuple(float64, 4), {_F8}, "
+            f"{_F8}, {_F8}, {_F8}, {_F8}, {', '.join([_F8] * 6)}, boolean[::1])")
+def _elastic_edges(first, count, normal, tangent, length, current_frame, stiffness, law, strengths, damage, dn, ds,
+                   point_force, couple, jx0, jy0, jx1, jy1, hx, hy, hard):
+    """The forces and separations of :func:`cohesive_forces` for edges first .. first + count - 1
+    at their present damage, from their :func:`_edge_jumps` (jx0 .. hy). On return jx0, jy0,
+    jx1, jy1 hold the previous separations (d_n, d_s at points 0 and 1) and ``hard[j]`` says
+    whether the edge needs the damage path: beyond strength at a point
+    (:func:`pfdem.laws.cohesive.beyond_strength`) or fully damaged. ``strengths`` are the
+    (t_n0, t_s0) of law rows 0 and 1 (of a table of one or two rows), picked by ``law[e]`` (a read from the table through
+    law[e] would stop the vectorisation: its bounds are unknown). ``normal``, ``tangent``,
+    ``stiffness``, ``point_force`` and ``couple`` are flat (C-order) views: one straight loop
+    over unit- and fixed-stride arrays, which the compiler vectorises."""
+    tn0_a, ts0_a, tn0_b, ts0_b = strengths
+    for j in range(count):
+        jj = np.uint64(j)
+        e = np.uint64(first + j)
+        e2 = e + e
+        e4 = e2 + e2
+        nx, ny = normal[e2], normal[e2 + U1]
+        tx, ty = tangent[e2], tangent[e2 + U1]
+        w = 0.5 * length[e]
+        inv_len = 0.0
+        if current_frame:
+            nx, ny, tx, ty, inv_len = _current_frame(length[e], nx, ny, tx, ty, hx[jj], hy[jj])
+        kn, ks = stiffness[e2], stiffness[e2 + U1]
+        n0 = jx0[jj] * nx + jy0[jj] * ny
+        s0 = jx0[jj] * tx + jy0[jj] * ty
+        n1 = jx1[jj] * nx + jy1[jj] * ny
+        s1 = jx1[jj] * tx + jy1[jj] * ty
+        d0, d1 = damage[e2], damage[e2 + U1]
+        point_force[e4], point_force[e4 + U1] = _point_force(n0, s0, d0, kn, ks, w, nx, ny, tx, ty)
+        point_force[e4 + U2], point_force[e4 + U2 + U1] = _point_force(n1, s1, d1, kn, ks, w, nx, ny, tx, ty)
+        q = 0.0
+        if current_frame:
+            q += _couple_share(n0, s0, d0, kn, ks, w)
+            q += _couple_share(n1, s1, d1, kn, ks, w)
+        q *= 0.5 * inv_len
+        couple[e2] = q * nx
+        couple[e2 + U1] = q * ny
+        jx0[jj], jy0[jj], jx1[jj], jy1[jj] = dn[e2], ds[e2], dn[e2 + U1], ds[e2 + U1]
+        dn[e2], ds[e2], dn[e2 + U1], ds[e2 + U1] = n0, s0, n1, s1
+        second = law[e] != 0
+        tn0 = tn0_b if second else tn0_a
+        ts0 = ts0_b if second else ts0_a
+        hard[jj] = (kn * max(n0, 0.0) > tn0) | (kn * max(n1, 0.0) > tn0) | (ks * abs(s0) > ts0) | (
+            ks * abs(s1) > ts0) | ((d0 >= 1.0) & (d1 >= 1.0))
+
+
+@njit(**FAST)
+
+
+def cohesive_forces(u, active, node_a, node_b, normal, tangent, length, current_frame, stiffness, law, table,
+                    damage, dn, ds, owned, init_mode, point_force, couple, events):
+    """Damage update and forces of the listed cohesive edges, left per integration point.
+
+    Points at the two end nodes (p = 0, 1), weight w = L / 2; d = u_B - u_A, d_n = d.n,
+    d_s = d.t; the point force on A is T = w (t_n n + t_s t) (-T on B), stored in
+    ``point_force[2 e + p]``. The frame (n, t) is the reference one, or with
+    ``current_frame`` the edge's current mid-line m = L t_0 + ((u_A + u_B)_1 - (u_A + u_B)_0) / 2,
+    t = m / |m|, n turned from it as in the reference (a rigid rotation of both faces changes
+    no separation). The forces stay the exact gradient of the edge's energy Psi = sum w psi
+    by adding the frame's share, from dt = n (n.dm)/|m| and dn = -t (n.dm)/|m|: with
+    Q = sum_p (T_s d_n - T_n d_s) / |m| = sum_p w d_n d_s (K_s (1 - D) - K_n (1 - D [d_n > 0])) / |m|
+    (zero for an undamaged edge with K_n = K_s), the couple -Q n / 2 acts on both nodes at p = 1
+    and +Q n / 2 on both at p = 0; ``couple[e]`` holds +Q n / 2. Per edge: penalties
+    ``stiffness[e] = (K_n, K_s)``, law ``table[law[e]] = (t_n0, t_s0, G_I, G_II)`` (one or two
+    rows: intragranular and grain boundary).
+
+    ``dn``, ``ds`` hold the previous separations on entry and the new ones on return. Points
+    below initiation (:func:`pfdem.laws.cohesive.initiation_ratio` <= 1, screened without its
+    divisions by :func:`pfdem.laws.cohesive.beyond_strength`) keep their damage and skip the
+    softening path. Returns the energy dissipated by owned edges, sum w psi_0 dD
+    (psi_0 at the mean of the old and new separations), how many edges became fully damaged
+    (D = 1 at both points) in this call, and how many are fully damaged and open (d_n >= 0 at
+    both points too: ready to leave the kernel); their ids are listed in ``events[0]`` and
+    ``events[1]`` (each of length >= the number of listed edges). When a point's damage first starts,
+    ``init_mode`` records which MAXS term reached 1: 0 tensile, 1 shear.
+
+    ``normal``, ``tangent``, ``length``, ``stiffness``, ``damage``, ``dn``, ``ds``, ``point_force`` and
+    ``couple`` must be writable, C-ordered float64 arrays and ``law`` int8, as the model keeps
+    them: the vectorised loop is compiled for those types only.
+
+    The listed edges go in blocks of consecutive ids. Each block's separations and forces are
+    first computed at the present damage by one vectorised loop (:func:`_elastic_edges`); the
+    edges it finds beyond strength at a point, or fully damaged, are then redone one by one
+    with the full law. A run of fewer than ``SHORT_RUN`` consecutive edges goes edge by edge
+    with the full law. Every value is formed by the same operations either way, so the
+    results are those of an edge-by-edge pass to the bit.
+    """
+    dissipated = 0.0
+    became_full = 0
+    released = 0
+    scratch = np.empty((6, EDGE_BLOCK))
+    jx0, jy0, jx1, jy1, hx, hy = scratch[0], scratch[1], scratch[2], scratch[3], scratch[4], scratch[5]
+    if table.shape[0] > 2:
+        raise ValueError("cohesive_forces: the law table has at most two rows (intragranular, grain boundary)")
+    last = table.shape[0] - 1
+    strengths = (table[0, 0], table[0, 1], table[last, 0], table[last, 1])
+    hard = np.empty(EDGE_BLOCK, np.bool_)
+    flat_n, flat_t, flat_k = normal.reshape(-1), tangent.reshape(-1), stiffness.reshape(-1)
+    flat_force, flat_couple = point_force.reshape(-1), couple.reshape(-1)
+    n = len(active)
+    i = 0
+    while i < n:
+        first = active[i]
+        count = 1
+        while i + count < n and count < EDGE_BLOCK and active[i + count] == first + count:
+            count += 1
+        # A run of a few edges goes edge by edge: the vectorised loop's set-up would cost more.
+        blocked = count >= SHORT_RUN
+        if blocked:
+            _edge_jumps(u, node_a, node_b, first, count, scratch)
+            _elastic_edges(np.int64(first), np.int64(count), flat_n, flat_t, length, current_frame, flat_k, law,
+                           strengths, damage, dn, ds, flat_force, flat_couple, jx0, jy0, jx1, jy1, hx, hy, hard)
+        for j in range(count):
+            if blocked and not hard[j]:
+                continue
+            # The edge's full law: separations, damage, dissipation, forces (written here, not in
+            # a function, which would pay reference counting for its array arguments per edge).
+            e = np.uint64(first + j)
+            e2 = e + e  # point 2 e
+            if blocked:
+                old = (jx0[j], jy0[j], jx1[j], jy1[j])  # the separations before _elastic_edges stored the new ones
+            else:
+                old = (dn[e2], ds[e2], dn[e2 + U1], ds[e2 + U1])
+            was_full = damage[e2] >= 1.0 and damage[e2 + U1] >= 1.0
+            a0, a1 = np.uint64(node_a[e, 0]), np.uint64(node_a[e, 1])
+            b0, b1 = np.uint64(node_b[e, 0]), np.uint64(node_b[e, 1])
+            nx, ny = normal[e, 0], normal[e, 1]
+            tx, ty = tangent[e, 0], tangent[e, 1]
+            w = 0.5 * length[e]
+            inv_len = 0.0
+            if current_frame:
+                nx, ny, tx, ty, inv_len = _current_frame(
+                    length[e], nx, ny, tx, ty, 0.5 * (u[a1, 0] + u[b1, 0] - u[a0, 0] - u[b0, 0]),
+                    0.5 * (u[a1, 1] + u[b1, 1] - u[a0, 1] - u[b0, 1]))
+            kn, ks = stiffness[e, 0], stiffness[e, 1]
+            row = law[e]
+            tn0, ts0, gI, gII = table[row, 0], table[row, 1], table[row, 2], table[row, 3]
+            full = True
+            opened = True
+            q = 0.0
+            for p in range(2):
+                k = e2 + np.uint64(p)
+                a, b = (a0, b0) if p == 0 else (a1, b1)
+                jx = u[b, 0] - u[a, 0]
+                jy = u[b, 1] - u[a, 1]
+                new_n = jx * nx + jy * ny
+                new_s = jx * tx + jy * ty
+                before = damage[k]
+                after = before
+                # The ratio's divisions only where the division-free test says it may exceed 1.
+                ratio = initiation_ratio(new_n, new_s, kn, ks, tn0, ts0) if beyond_strength(
+                    new_n, new_s, kn, ks, tn0, ts0) else 0.0
+                if ratio > 1.0:
+                    after = damage_from_ratio(new_n, new_s, ratio, before, kn, ks, gI, gII)
+                    if before == 0.0 and after > 0.0:
+                        init_mode[k] = 0 if kn * max(new_n, 0.0) / tn0 >= ks * abs(new_s) / ts0 else 1
+                    if after > before:
+                        if owned[e]:
+                            old_n = max(old[p + p], 0.0)
+                            old_s = old[p + p + 1]
+                            cur_n = max(new_n, 0.0)
+                            psi0 = 0.25 * (kn * (old_n * old_n + cur_n * cur_n) + ks * (old_s * old_s + new_s * new_s))
+                            dissipated += w * psi0 * (after - before)
+                        damage[k] = after
+                dn[k], ds[k] = new_n, new_s
+                full = full and after >= 1.0
+                opened = opened and new_n >= 0.0
+                point_force[k, 0], point_force[k, 1] = _point_force(new_n, new_s, after, kn, ks, w, nx, ny, tx, ty)
+                if current_frame:
+                    q += _couple_share(new_n, new_s, after, kn, ks, w)
+            q *= 0.5 * inv_len
+            couple[e, 0] = q * nx
+            couple[e, 1] = q * ny
+            if full and not was_full:
+                events[0, became_full] = e
+                became_full += 1
+            if full and opened:
+                events[1, released] = e
+                released += 1
+        i += count
+    return dissipated, became_full, released
+
+
+@njit(**FAST)
+
+
+def spring_rows(edges, node_a, node_b, normal, tangent, length, stiffness, springs):
+    """The Gershgorin row sums of each listed cohesive edge's two point springs
+    k = w (K_n n n^T + K_s t t^T) between its A and B nodes (row sum 2 |k| on each), w = L / 2,
+    added to ``springs`` (nnodes, 2). A node has at most two points, so its entry is the same
+    whatever the order of the edges."""
+    for e in edges:
+        nx, ny, tx, ty = normal[e, 0], normal[e, 1], tangent[e, 0], tangent[e, 1]
+        w = 0.5 * length[e]
+        kn, ks = stiffness[e, 0], stiffness[e, 1]
+        kxx = w * (kn * nx * nx + ks * tx * tx)
+        kxy = w * (kn * nx * ny + ks * tx * ty)
+        kyy = w * (kn * ny * ny + ks * ty * ty)
+        rx = 2.0 * (abs(kxx) + abs(kxy))
+        ry = 2.0 * (abs(kxy) + abs(kyy))
+        for p in range(2):
+            for n in (node_a[e, p], node_b[e, p]):
+                springs[n, 0] += rx
+                springs[n, 1] += ry

@@ -1,0 +1,139 @@
+"""Overlap-area penalty contact between triangles, with Coulomb friction: the pair evaluation of
+the candidate list (the law is :mod:`pfdem.laws.contact`, whose functions are inlined)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from pfdem.laws.contact import barycentric, counterclockwise, friction_force, pair_geometry
+from pfdem.solver.kernels.arrays import FAST
+
+@njit(inline="always", **FAST)
+
+
+def _clearance(gap, reach, slack):
+    """The clearance of a pair found apart by ``gap`` when its cells had moved ``reach``:
+    g - r - slack, the moves the two cells may add before they can touch; raised to 0 when they
+    had not moved at all (r = 0), so that the pair waits while they still have not."""
+    c = gap - reach - slack
+    return max(c, 0.0) if reach == 0.0 else c
+
+
+@njit(**FAST)
+
+
+def contact_forces(u, X, du, pair_a, pair_b, pair_bond, bond_active, pair_kappa, cell_nodes, advanced, counted,
+                   trusted, mass, mu, dt, moved, clearance, slack, f):
+    """Overlap-area penalty contact between triangles (the equations of
+    :mod:`pfdem.laws.contact`): each candidate pair of cells not joined by a cohesive edge
+    still in the cohesive kernel (``pair_bond``) has the energy W = kappa A^2 / 2 of its
+    overlap area A, and its nodes get the exact gradient f_i = -kappa A dA/dx_i (the six
+    forces sum to zero with zero moment about any point, to round-off). Friction opposes
+    the two triangles' relative slip at the overlap's centroid, along the tangent of the
+    normal force. Forces go to advanced nodes only.
+
+    Pairs known to be apart are skipped. ``moved[c]`` is how far cell c's nodes have moved
+    at most since a fixed reference (the candidate list's build). A pair found apart by a
+    gap g (a lower bound on the distance between its triangles: the boxes' gap, or the
+    separating side's, :func:`pfdem.laws.contact.pair_geometry`) while its cells had moved
+    r = moved[a] + moved[b] keeps ``clearance[q] = g - r - slack``. Later, a node has moved at
+    most moved[c] + its moved at the check from where it was then, so while
+    moved[a] + moved[b] < clearance[q] the triangles are still more than ``slack`` apart: the
+    pair would be rejected again, and it is not evaluated (the results are the same to the
+    last bit). ``slack`` covers the rounding of the positions and the moves. A pair rejected
+    while neither cell had moved (r = 0: cells at rest, or touching at a shared corner) keeps
+    a clearance of at least 0, and is skipped while they still have not moved: its nodes
+    are where they were, and the test would give the same answer (:func:`_clearance`).
+
+    Returns the penalty energy and the friction dissipation of the counted pairs, how many
+    overlapping pairs are not ``trusted`` (their other owner does not hold both cells: a
+    partition error), how many pairs were tested (not joined by a bond still in the kernel,
+    and not skipped) and how many were skipped as apart."""
+    potential = 0.0
+    dissipated = 0.0
+    untrusted = 0
+    tested = 0
+    skipped = 0
+    grad = np.empty((6, 2))
+    cen = np.zeros(2)
+    acc = np.empty(3)
+    fx = np.empty(6)  # the pair's forces on its six nodes, set in full for every overlapping pair
+    fy = np.empty(6)
+    nodes = np.empty(6, np.uint64)  # unsigned: no negative-index wrap-around in the accesses
+    for q in range(pair_a.shape[0]):
+        if pair_bond[q] >= 0 and bond_active[pair_bond[q]]:
+            continue
+        ca, cb = np.uint64(pair_a[q]), np.uint64(pair_b[q])
+        reach = moved[ca] + moved[cb]
+        if reach < clearance[q] or (reach == 0.0 and clearance[q] == 0.0):
+            skipped += 1
+            continue
+        tested += 1
+        for i in range(3):
+            nodes[i] = cell_nodes[ca, i]
+            nodes[3 + i] = cell_nodes[cb, i]
+        n0, n1, n2, n3, n4, n5 = nodes[0], nodes[1], nodes[2], nodes[3], nodes[4], nodes[5]
+        a0x, a0y = X[n0, 0] + u[n0, 0], X[n0, 1] + u[n0, 1]
+        a1x, a1y = X[n1, 0] + u[n1, 0], X[n1, 1] + u[n1, 1]
+        a2x, a2y = X[n2, 0] + u[n2, 0], X[n2, 1] + u[n2, 1]
+        b0x, b0y = X[n3, 0] + u[n3, 0], X[n3, 1] + u[n3, 1]
+        b1x, b1y = X[n4, 0] + u[n4, 0], X[n4, 1] + u[n4, 1]
+        b2x, b2y = X[n5, 0] + u[n5, 0], X[n5, 1] + u[n5, 1]
+        ax0, ax1 = min(a0x, a1x, a2x), max(a0x, a1x, a2x)
+        ay0, ay1 = min(a0y, a1y, a2y), max(a0y, a1y, a2y)
+        bx0, bx1 = min(b0x, b1x, b2x), max(b0x, b1x, b2x)
+        by0, by1 = min(b0y, b1y, b2y), max(b0y, b1y, b2y)
+        if ax1 <= bx0 or bx1 <= ax0 or ay1 <= by0 or by1 <= ay0:
+            clearance[q] = _clearance(max(bx0 - ax1, ax0 - bx1, by0 - ay1, ay0 - by1), reach, slack)
+            continue
+        gap, area = pair_geometry(a0x, a0y, a1x, a1y, a2x, a2y, b0x, b0y, b1x, b1y, b2x, b2y, grad, cen, acc)
+        if gap >= 0.0:
+            # The side's gap bounds the distance only if both cells are ccw (not inverted).
+            ccw = counterclockwise(a0x, a0y, a1x, a1y, a2x, a2y) and counterclockwise(b0x, b0y, b1x, b1y, b2x, b2y)
+            clearance[q] = _clearance(gap, reach, slack) if ccw else -np.inf
+            continue
+        if area <= 0.0:
+            clearance[q] = _clearance(0.0, reach, slack)
+            continue
+        if not trusted[q]:
+            untrusted += 1
+            continue
+        kappa = pair_kappa[q]
+        scale = -kappa * area
+        fnx = fny = 0.0  # normal force on triangle a
+        for i in range(3):
+            fnx += scale * grad[i, 0]
+            fny += scale * grad[i, 1]
+        for i in range(6):
+            fx[i] = scale * grad[i, 0]
+            fy[i] = scale * grad[i, 1]
+        if mu > 0.0:
+            fn = math.sqrt(fnx * fnx + fny * fny)
+            if fn > 0.0:
+                tx, ty = -fny / fn, fnx / fn
+                wa = barycentric(a0x, a0y, a1x, a1y, a2x, a2y, cen[0], cen[1])
+                wb = barycentric(b0x, b0y, b1x, b1y, b2x, b2y, cen[0], cen[1])
+                slip = 0.0
+                inv = 0.0
+                for i in range(3):
+                    slip += wa[i] * (tx * du[nodes[i], 0] + ty * du[nodes[i], 1])
+                    slip -= wb[i] * (tx * du[nodes[3 + i], 0] + ty * du[nodes[3 + i], 1])
+                    inv += wa[i] * wa[i] / mass[nodes[i]] + wb[i] * wb[i] / mass[nodes[3 + i]]
+                force = friction_force(fn, slip / dt, mu, 1.0 / inv, dt)
+                for i in range(3):
+                    fx[i] -= wa[i] * force * tx
+                    fy[i] -= wa[i] * force * ty
+                    fx[3 + i] += wb[i] * force * tx
+                    fy[3 + i] += wb[i] * force * ty
+                if counted[q]:
+                    dissipated += force * slip
+        for i in range(6):
+            if advanced[nodes[i]]:
+                f[nodes[i], 0] += fx[i]
+                f[nodes[i], 1] += fy[i]
+        if counted[q]:
+            potential += 0.5 * kappa * area * area
+    return potential, dissipated, untrusted, tested, skipped

@@ -1,0 +1,141 @@
+"""Monitors: what a run does between steps besides stepping, one concern each.
+
+The integrator (:class:`pfdem.solver.stepper.Simulation`) advances the state; after each
+step it asks every monitor whether it is due and calls those that are with a
+:class:`StepState`. A monitor declares:
+
+- ``due(state)``: from the step count and the simulated time only, so that every rank
+  answers alike and the collectives of the monitors that run match across ranks (a monitor
+  that makes no collective, as :class:`Progress`, may decide by the clock);
+- ``reads_fields``: whether it reads u and v at the step (the fused cell pass then forms
+  v_{n+1} and leaves u at t_{n+1}; otherwise it may already drift u to the next step);
+- ``writes``: whether it writes output (the stability check runs before it at the same
+  step, so that no unstable number reaches a file);
+- ``start(state)`` at t = 0 (before the first step), ``__call__(state)`` when due,
+  ``finish(sim)`` after the last step, ``figures()`` its share of ``summary.json``
+  (collective) and ``close()`` at the end, also after an error (files written so far stay
+  readable).
+
+The monitors of a run in order: the stability check (:mod:`pfdem.solver.stability`), the
+histories and the frames (:mod:`pfdem.output`), progress, and the summary, which asks
+every other monitor and the solver's components for their figures.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+
+def next_time(t: float, every: float, dt: float) -> float:
+    """The first multiple of ``every`` after t (beyond round-off); inf for every = 0."""
+    if every <= 0:
+        return math.inf
+    return (math.floor((t + 1e-9 * dt) / every) + 1) * every
+
+
+class Every:
+    """A schedule in simulated time: due at t = k every (to 1e-12 of a step) and at the last step
+    (t = 0 is each monitor's start); ``every = 0`` means every step (``zero_is_each_step``) or only the last."""
+
+    def __init__(self, every: float, zero_is_each_step: bool):
+        self.every = every
+        self.each_step = every == 0 and zero_is_each_step
+        self.next = every if every > 0 else math.inf
+
+    def due(self, state) -> bool:
+        """Whether the step of ``state`` is due; if it is, the next time is set from it."""
+        hit = state.t >= self.next - 1e-12 * state.dt or self.each_step or state.last
+        if hit:
+            self.next = next_time(state.t, self.every, state.dt)
+        return hit
+
+
+class StepState:
+    """The state after a step, as monitors see it: t_{n+1}, the step count n + 1, u and v at
+    t_{n+1}, the external work and the dissipation (damage and damping) summed so far on this
+    rank, the borehole's volume ratio and pressure, and the energies (reduced over all ranks
+    once, when first asked for: a collective)."""
+
+    def __init__(self, sim, t: float, step: int, dt: float, last: bool, u, v, work: float, dissipated: float,
+                 volume_ratio: float, pressure: float, steps_left: int):
+        self.sim = sim
+        self.t, self.step, self.dt, self.last = t, step, dt, last
+        self.u, self.v = u, v
+        self.work, self.dissipated = work, dissipated
+        self.volume_ratio, self.pressure = volume_ratio, pressure
+        self.steps_left = steps_left
+        self._energies = None
+
+    def energies(self):
+        """The global :class:`~pfdem.solver.energy.Energies` now (collective, computed once)."""
+        if self._energies is None:
+            self._energies = self.sim.energies(self)
+        return self._energies
+
+
+class Monitor:
+    """A concern of a run that the integrator calls between steps (module docstring)."""
+
+    reads_fields = True
+    writes = False
+
+    def start(self, state: StepState) -> None:
+        """At t = 0, before the first step; by default the same as a due step."""
+        self(state)
+
+    def due(self, state: StepState) -> bool:
+        raise NotImplementedError
+
+    def __call__(self, state: StepState) -> None:
+        raise NotImplementedError
+
+    def finish(self, sim) -> None:
+        """After the last step (not after an error)."""
+
+    def figures(self) -> dict:
+        """This monitor's sections of summary.json (collective)."""
+        return {}
+
+    def close(self) -> None:
+        """At the end of the run, also after an error."""
+
+
+class Progress(Monitor):
+    """A line every ``interval`` seconds of wall time: the simulated time, the share done, steps per
+    second and the time left. It makes no collective (``say`` prints on rank 0 only), so it may
+    decide by the clock, which differs between ranks."""
+
+    reads_fields = False
+
+    def __init__(self, say, t_end: float, interval: float = 2.0):
+        self.say, self.t_end, self.interval = say, t_end, interval
+        self.t_start = self.last_report = time.perf_counter()
+
+    def start(self, state: StepState) -> None:
+        self.t_start = self.last_report = time.perf_counter()
+
+    def due(self, state: StepState) -> bool:
+        return time.perf_counter() - self.last_report > self.interval
+
+    def __call__(self, state: StepState) -> None:
+        now = time.perf_counter()
+        rate = state.step / (now - self.t_start)
+        self.say(f"  t = {state.t * 1e6:8.3f} us ({100 * state.t / self.t_end:5.1f} %), {rate:8.0f} steps/s, "
+                 f"ETA {state.steps_left / rate:6.1f} s")
+        self.last_report = now
+
+
+class Probe(Monitor):
+    """``fn(state)`` at the histories' times (``output.history_every``): for programmatic use, as
+    the verification tests watch a run."""
+
+    def __init__(self, fn, every: float):
+        self.fn = fn
+        self.schedule = Every(every, zero_is_each_step=True)
+
+    def due(self, state: StepState) -> bool:
+        return self.schedule.due(state)
+
+    def __call__(self, state: StepState) -> None:
+        self.fn(state)

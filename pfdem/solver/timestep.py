@@ -1,0 +1,76 @@
+"""The stable time step of central differences, fixed or adaptive.
+
+    dt <= 2 / omega_max (sqrt(1 + xi^2) - xi),   omega_max^2 <= max_i sum_j |K_ij| / m_i
+
+(Gershgorin, per node and direction: the bulk, the cohesive springs still in the kernel and,
+once contact is on, its springs), with xi the damping ratio at omega_max of
+stiffness-proportional damping, beta = 2 xi / omega_max. The step taken is ``solver.cfl``
+of it, rounded so that whole steps end at t_end. A fixed step counts contact's springs from
+the start; an adaptive one (``solver.time_step = "adaptive"``) re-estimates the step every
+``RESTEP_EVERY`` steps and when contact starts, once it is on with contact's springs.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from mpi4py import MPI
+
+#: Steps between re-estimates of an adaptive step (and at the step contact starts).
+RESTEP_EVERY = 100
+
+
+class StableStep:
+    """The step of a run: its first estimate, and its changes when adaptive."""
+
+    def __init__(self, scene, model, contact, comm):
+        self.scene, self.model, self.contact, self.comm = scene, model, contact, comm
+        self.adaptive = scene.solver.time_step == "adaptive"
+        self.omega_max = self.bound_omega(contact.enabled and (contact.on or not self.adaptive))
+        xi = scene.solver.damping
+        self.beta = 2.0 * xi / self.omega_max
+        self.dt_stable = 2.0 / self.omega_max * (math.sqrt(1.0 + xi * xi) - xi)
+        dt = scene.solver.cfl * self.dt_stable
+        self.nsteps = max(1, int(math.ceil(scene.t_end / dt - 1e-9)))
+        self.dt = scene.t_end / self.nsteps
+        self.dt_range = [self.dt, self.dt]  # smallest and largest step taken
+        self.changes = 0
+
+    def bound_omega(self, with_contact: bool) -> float:
+        """omega_max over all ranks (collective): the Gershgorin bound of the bulk and the cohesive
+        edges in the kernel, plus contact's springs if ``with_contact``."""
+        rows = self.contact.stiffness_rows() if with_contact else None
+        return math.sqrt(self.comm.allreduce(self.model.stiffness_bound(rows), op=MPI.MAX))
+
+    def stable(self) -> float:
+        """The stable step now (collective): 2 / omega_max (sqrt(1 + xi^2) - xi) with omega_max^2 the
+        Gershgorin bound of the bulk, the cohesive edges still in the kernel and, once contact is
+        on, its springs; xi = beta omega_max / 2 is the damping ratio of the fixed beta at omega_max."""
+        omega = self.bound_omega(self.contact.on)
+        xi = 0.5 * self.beta * omega
+        return 2.0 / omega * (math.sqrt(1.0 + xi * xi) - xi)
+
+    def restep(self, t: float, adv: np.ndarray, v_half: np.ndarray, v_now: np.ndarray):
+        """Adaptive step: the step that keeps cfl of the stable step now, rounded so that whole steps
+        end at t_end. The half-step velocity is rescaled to the new step, v_{n+1/2} = v_n + dt' a_n / 2.
+        Returns (dt, steps left) or None when the step stays (collective)."""
+        remaining = self.scene.t_end - t
+        new = self.scene.solver.cfl * self.stable()
+        steps = max(1, int(math.ceil(remaining / new - 1e-9)))
+        new = remaining / steps
+        if abs(new - self.dt) <= 0.01 * self.dt:  # not worth a change
+            return None
+        v_half[adv] = v_now[adv] + (new / self.dt) * (v_half[adv] - v_now[adv])
+        self.dt = new
+        self.dt_range = [min(self.dt_range[0], new), max(self.dt_range[1], new)]
+        self.changes += 1
+        return new, steps
+
+    def figures(self, steps: int) -> dict:
+        """summary.json's step figures: the step (the smallest one taken when adaptive), the stable
+        estimate at the start, and the step's history."""
+        return {"dt": self.dt_range[0] if self.adaptive else self.dt, "dt_stable_estimate": self.dt_stable,
+                "time_step": {"mode": self.scene.solver.time_step, "dt_min": self.dt_range[0],
+                              "dt_max": self.dt_range[1], "mean_dt": self.scene.t_end / max(steps, 1),
+                              "changes": self.changes}}
