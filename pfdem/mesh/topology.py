@@ -9,7 +9,6 @@ import numpy as np
 
 #: Edge kinds. The first two are the cohesive faces (values of the `kind` output field).
 INTRAGRANULAR, GRAIN_BOUNDARY, BOREHOLE, OUTER = 0, 1, 2, 3
-KIND_NAMES = {INTRAGRANULAR: "intragranular", GRAIN_BOUNDARY: "grain_boundary", BOREHOLE: "borehole", OUTER: "outer"}
 
 #: Local edge k of a triangle joins local vertices LOCAL_EDGES[k].
 LOCAL_EDGES = np.array([[0, 1], [1, 2], [2, 0]])

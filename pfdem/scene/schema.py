@@ -197,9 +197,6 @@ class Scene:
     #: Folder that relative file paths in the scene are resolved against (not a key).
     base_dir: str = field(default=".", repr=False, compare=False, metadata={"internal": True})
 
-    def mineral_index(self, name: str) -> int:
-        return [m.name for m in self.minerals].index(name)
-
 
 def describe(cls: type = Scene, prefix: str = ""):
     """(dotted key, default, allowed values, description) for every scene key, in file order."""

@@ -117,10 +117,13 @@ def warnings(scene: Scene) -> list[str]:
     """Scene checks that do not stop a run, each one line.
 
     Cohesive consistency: a bilinear law can soften only when the fracture energy
-    exceeds the elastic energy stored at peak traction, ``G > t0**2 / (2 K)``. With
-    ``K = stiffness_factor * E / h`` the smallest K on the mesh comes from the softest
-    mineral and the largest element size (``h_outer``).
+    exceeds the elastic energy stored at peak traction, ``G > t0**2 / (2 K)``. With the
+    default penalty (:func:`pfdem.laws.cohesive.penalty_stiffness`, ``K = stiffness_factor
+    * E / h``) the smallest K on the mesh comes from the softest mineral and the largest
+    element size (``h_outer``).
     """
+    from pfdem.laws.cohesive import penalty_stiffness
+
     if scene.interfaces.model != "intrinsic":
         return []
     out = []
@@ -135,7 +138,7 @@ def warnings(scene: Scene) -> list[str]:
         modes = (("I", "tensile", p.tensile_strength, p.mode_I_energy, p.normal_stiffness),
                  ("II", "shear", p.shear_strength, p.mode_II_energy, p.shear_stiffness))
         for mode, what, t0, energy, given in modes:
-            stiffness = given if given is not None else factor * e_min / h_max
+            stiffness = given if given is not None else penalty_stiffness(factor, e_min, h_max)
             stored = t0**2 / (2 * stiffness)
             if energy > stored:
                 continue
