@@ -9,7 +9,6 @@
 """
 
 import json
-import subprocess
 import sys
 import tempfile
 from pathlib import Path
@@ -25,6 +24,7 @@ sys.path.insert(0, str(here.parent / "tests"))
 from pfdem.bench.axisymmetric import radial_velocity  # noqa: E402
 from test_elastic_ring import GAUGES, T_END, ring_scene  # noqa: E402
 
+from pfdem import launch  # noqa: E402
 from pfdem.laws.loads import TableLoad  # noqa: E402
 from pfdem.scene import load_scene  # noqa: E402
 
@@ -32,11 +32,8 @@ figures = here / "figures"
 work = Path(tempfile.mkdtemp())
 
 
-def pfdem(out, sets, *extra):
-    args = [sys.executable, "-m", "pfdem", "run", "paper-baseline", "-o", str(out), "-q", *extra]
-    for s in sets:
-        args += ["--set", s]
-    subprocess.run(args, check=True)
+def pfdem(out, sets):
+    launch.summary_of("paper-baseline", out, sets, who="make_verification")
 
 
 s = load_scene("paper-baseline", ring_scene(0.5e-3))

@@ -32,12 +32,12 @@ import itertools
 import json
 import os
 import subprocess
-import sys
 import time
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from pfdem import launch
 from pfdem.errors import SceneError
 from pfdem.scene.toml import value as toml_value
 
@@ -142,12 +142,7 @@ def settings(sweep: Sweep, case: Case) -> list[str]:
 
 
 def command(sweep: Sweep, case: Case, out: Path) -> list[str]:
-    cmd = [sys.executable, "-m", "pfdem", "run", case.scene, "-o", str(out), "-q"]
-    for item in settings(sweep, case):
-        cmd += ["--set", item]
-    if sweep.ranks > 1:
-        cmd = ["mpirun", "-n", str(sweep.ranks)] + cmd
-    return cmd
+    return launch.command("run", case.scene, out, settings(sweep, case), sweep.ranks)
 
 
 def complete(folder: Path) -> bool:
@@ -189,19 +184,13 @@ def run_sweep(sweep: Sweep, out: Path, say=print) -> dict:
                 status[name] = "done"
                 say(f"  {name}: done in {time.perf_counter() - start:.1f} s")
             else:
-                message = last_error(folder / "run.log")
+                message = launch.last_error(folder / "run.log")
                 (folder / "failed.txt").write_text(f"exit status {proc.returncode}\n{message}\n")
                 status[name] = "failed"
                 say(f"  {name}: failed (exit {proc.returncode}): {message}")
             write_tables(sweep, out, status)
     write_tables(sweep, out, status)
     return status
-
-
-def last_error(log: Path) -> str:
-    lines = [line for line in log.read_text(errors="replace").splitlines() if line.strip()] if log.exists() else []
-    errors = [line for line in lines if line.startswith("pfdem: error:")]
-    return (errors or lines or ["no output"])[-1]
 
 
 def flatten(data, prefix=""):

@@ -32,13 +32,12 @@ from __future__ import annotations
 
 import json
 import math
-import subprocess
-import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
+from pfdem import launch
 from pfdem.bench import write_table
 from pfdem.bench.axisymmetric import radial_wave
 from pfdem.mesh.topology import point_in_triangles
@@ -91,13 +90,7 @@ def never_breaking(factor: float) -> list[str]:
 
 def pfdem_run(scene: str, out: Path, sets: list[str]) -> dict:
     """One ``pfdem run`` (serial); its summary.json. A failed run stops the benchmark with its message."""
-    cmd = [sys.executable, "-m", "pfdem", "run", scene, "-o", str(out), "-q"]
-    for s in sets:
-        cmd += ["--set", s]
-    r = subprocess.run(cmd, capture_output=True, text=True)
-    if r.returncode != 0:
-        raise SystemExit(f"pfdem bench accuracy: {' '.join(cmd)} failed:\n{r.stderr}")
-    return json.loads((out / "summary.json").read_text())
+    return launch.summary_of(scene, out, sets, who="pfdem bench accuracy")
 
 
 def reference(pulse: Path, radii: int = 400):

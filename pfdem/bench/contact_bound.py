@@ -18,11 +18,11 @@ not a proof: the experiment behind the remaining lever of docs/stability.md.
 from __future__ import annotations
 
 import argparse
-import json
-import subprocess
 import sys
 import tempfile
 from pathlib import Path
+
+from pfdem import launch
 
 #: Runs one scaled case in a fresh interpreter: the scale is applied before the solver is built.
 CHILD = """
@@ -38,17 +38,15 @@ sys.exit(main(sys.argv[2:]))
 
 def run_scaled(scale: float, t_end: float) -> dict:
     with tempfile.TemporaryDirectory() as out:
-        cmd = [sys.executable, "-c", CHILD, repr(scale), "run", "paper-baseline", "-o", out, "-q",
-               "--set", "solver.time_step='adaptive'", "--set", f"t_end={t_end!r}", "--set", "output.every=0"]
-        r = subprocess.run(cmd, capture_output=True, text=True)
+        r = launch.run("paper-baseline", Path(out), ["solver.time_step='adaptive'", f"t_end={t_end!r}", "output.every=0"],
+                       launcher=(sys.executable, "-c", CHILD, repr(scale)))
         row = {"scale": scale, "exit": r.returncode}
-        summary = Path(out) / "summary.json"
-        if r.returncode == 0 and summary.is_file():
-            s = json.loads(summary.read_text())
+        if r.summary is not None:
+            s = r.summary
             row.update(steps=s["steps"], dt_max=s["time_step"]["dt_max"], balance=s["energy"]["max_abs_balance_error"],
                        stepping_s=s["stepping_time_s"])
         else:
-            row["message"] = (r.stderr.strip().splitlines() or [""])[-1]
+            row["message"] = r.message
     return row
 
 

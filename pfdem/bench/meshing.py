@@ -12,30 +12,24 @@ from __future__ import annotations
 
 import os
 import re
-import subprocess
-import sys
 import tempfile
-import time
+from pathlib import Path
 
+from pfdem import launch
 from pfdem.bench import table
 
 
 def run_once(h: float, ranks: int) -> dict:
     with tempfile.TemporaryDirectory() as out:
-        cmd = [sys.executable, "-m", "pfdem", "mesh", "paper-baseline", "-o", out,
-               "--set", f"geometry.h_inner={h}", "--set", f"geometry.h_outer={h}"]
-        if ranks > 1:
-            cmd = ["mpirun", "-n", str(ranks)] + cmd
         timer = ["/usr/bin/time", "-f", "MAXRSS %M"] if os.path.exists("/usr/bin/time") else []
-        t0 = time.perf_counter()
-        r = subprocess.run(timer + cmd, capture_output=True, text=True)
-        wall = time.perf_counter() - t0
+        r = launch.run("paper-baseline", Path(out), [f"geometry.h_inner={h}", f"geometry.h_outer={h}"], ranks,
+                       verb="mesh", quiet=False, prefix=timer)
     if r.returncode != 0:
         raise SystemExit(r.stderr)
     cells = int(re.search(r"cells: (\d+)", r.stdout).group(1))
     t_mesh, t_part = map(float, re.search(r"time: mesh ([\d.]+) s, partition \+ distribute ([\d.]+) s", r.stdout).groups())
     rss = re.findall(r"MAXRSS (\d+)", r.stderr)
-    return dict(h=h, ranks=ranks, cells=cells, mesh_s=t_mesh, partition_s=t_part, wall_s=wall,
+    return dict(h=h, ranks=ranks, cells=cells, mesh_s=t_mesh, partition_s=t_part, wall_s=r.wall_s,
                 peak_rss_mb=(int(rss[-1]) / 1024 if rss else float("nan")))
 
 

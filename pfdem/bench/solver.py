@@ -16,46 +16,38 @@ time, cell-steps per second (from summary.json), the command's wall time.
 
 from __future__ import annotations
 
-import json
-import subprocess
-import sys
 import tempfile
-import time
 from pathlib import Path
 
+from pfdem import launch
 from pfdem.bench import table
 
-CASES = {
+CASES = {  # case -> the scene settings it runs the paper baseline with
     "paper": [],
-    "paper-nocontact": ["--set", "contact.model='none'", "--set", "solver.kinematics='small_strain'"],
-    "paper-adaptive": ["--set", "solver.time_step='adaptive'"],
-    "200k": ["--set", "geometry.h_inner=0.06e-3", "--set", "geometry.h_outer=0.06e-3", "--set", "t_end=0.2e-6",
-             "--set", "output.every=0", "--set", "output.history_every=0.05e-6"],
+    "paper-nocontact": ["contact.model='none'", "solver.kinematics='small_strain'"],
+    "paper-adaptive": ["solver.time_step='adaptive'"],
+    "200k": ["geometry.h_inner=0.06e-3", "geometry.h_outer=0.06e-3", "t_end=0.2e-6", "output.every=0",
+             "output.history_every=0.05e-6"],
 }
 # The same with every cell computed every step (the active set off): the throughput of the kernels
 # themselves, and what the active set saves.
-CASES["200k-full"] = CASES["200k"] + ["--set", "solver.active_set=false"]
-CASES["paper-full"] = CASES["paper"] + ["--set", "solver.active_set=false"]
+CASES["200k-full"] = CASES["200k"] + ["solver.active_set=false"]
+CASES["paper-full"] = CASES["paper"] + ["solver.active_set=false"]
 # The first microsecond of the paper baseline: a quick check that the benchmark runs.
-CASES["paper-1us"] = ["--set", "t_end=1e-6"]
+CASES["paper-1us"] = ["t_end=1e-6"]
 # The paper baseline until it has shattered (contact on, the list rebuilt and extended): a run that
 # calls every kernel the cases call, so that numba has compiled and cached them before any is timed.
-CASES["warm-up"] = ["--set", "t_end=6e-6"]
+CASES["warm-up"] = ["t_end=6e-6"]
 
 
 def run_once(case: str, ranks: int) -> dict:
     with tempfile.TemporaryDirectory() as out:
-        cmd = [sys.executable, "-m", "pfdem", "run", "paper-baseline", "-o", out, "-q", *CASES[case]]
-        if ranks > 1:
-            cmd = ["mpirun", "-n", str(ranks)] + cmd
-        t0 = time.perf_counter()
-        r = subprocess.run(cmd, capture_output=True, text=True)
-        wall = time.perf_counter() - t0
-        if r.returncode != 0:
+        r = launch.run("paper-baseline", Path(out), CASES[case], ranks)
+        if r.summary is None:
             raise SystemExit(r.stderr)
-        s = json.loads((Path(out) / "summary.json").read_text())
+        s = r.summary
     return dict(case=case, ranks=ranks, cells=s["cells"], steps=s["steps"], stepping=s["stepping_time_s"],
-                rate=s["cell_steps_per_s"], wall=wall, search=s["contact"]["search_time_s"],
+                rate=s["cell_steps_per_s"], wall=r.wall_s, search=s["contact"]["search_time_s"],
                 nodes=s["nodes"], edges=sum(s["cohesive_edges"].values()), timing=s.get("timing", {}),
                 peak_memory_mb=s.get("peak_memory_mb", 0.0),
                 skipped=s.get("active_set", {}).get("skipped_cell_steps_fraction", 0.0))

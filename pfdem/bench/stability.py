@@ -35,14 +35,11 @@ max_abs_balance, message), OUT/cfl_limits.csv, OUT/long_drift.csv and stability.
 
 from __future__ import annotations
 
-import json
-import subprocess
-import sys
-import time
 from pathlib import Path
 
 import numpy as np
 
+from pfdem import launch
 from pfdem.bench import read_table, write_table
 from pfdem.bench.accuracy import never_breaking, pulse_ring, pulse_table
 
@@ -92,15 +89,10 @@ def working_balance(out: Path) -> float:
 
 def attempt(out: Path, preset: str, sets: list[str]) -> dict:
     """One run, classified: stable / unbalanced / stopped (exit 3) / defect."""
-    cmd = [sys.executable, "-m", "pfdem", "run", preset, "-o", str(out), "-q"]
-    for s in sets:
-        cmd += ["--set", s]
-    t0 = time.perf_counter()
-    r = subprocess.run(cmd, capture_output=True, text=True)
-    wall = time.perf_counter() - t0
-    row = {"exit": r.returncode, "wall_s": wall, "message": r.stderr.strip().splitlines()[-1] if r.stderr.strip() else ""}
+    r = launch.run(preset, out, sets)
+    row = {"exit": r.returncode, "wall_s": r.wall_s, "message": r.message}
     if r.returncode == 0:
-        s = json.loads((out / "summary.json").read_text())
+        s = r.summary
         balance = working_balance(out)
         finite = fields_finite(out)
         row.update(dt_s=s["dt"], dt_stable_s=s["dt_stable_estimate"], steps=s["steps"], max_abs_balance=balance,
