@@ -74,12 +74,12 @@ CRACK_COLOURS = {0: "#c0392b", 1: "#1f4fbf"}
 
 
 def frame_times(out: Path) -> np.ndarray:
-    """Times of the field frames, from fields.xdmf (each frame is listed once per grid)."""
-    import re
+    """Times of the field frames: those of the ``bulk`` grid's time series in fields.xdmf (the
+    ``cohesive`` grid, when there is one, lists the same frames again)."""
+    import xml.etree.ElementTree as ET
 
-    text = (out / "fields.xdmf").read_text()
-    values = [float(v) for v in re.findall(r'<Time Value="([^"]+)"', text)]
-    return np.array(values[: len(values) // 2])
+    series = ET.parse(out / "fields.xdmf").getroot().find("Domain/Grid[@Name='bulk']")
+    return np.array([float(t.get("Value")) for t in series.findall("Grid/Time")])
 
 
 def cohesive_frame(out: Path, frame: int = -1, field: str = "broken"):
