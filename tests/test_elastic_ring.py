@@ -83,11 +83,15 @@ def test_wave_arrives_at_the_gauges_at_the_p_wave_speed(tmp_path, reference):
 
 
 def test_continuous_mesh_on_two_ranks_equals_serial(tmp_path):
-    _, g1, e1 = run_ring(tmp_path, 0.5e-3, ranks=1)
-    _, g2, e2 = run_ring(tmp_path, 0.5e-3, ranks=2)
-    for k in ("ux", "vx", "sxx", "srr"):
-        assert np.abs(g1[k] - g2[k]).max() <= 1e-9 * np.abs(g1[k]).max(), k
-    assert np.allclose(e1["external_work"], e2["external_work"], rtol=1e-9, atol=0)
+    """Every vertex sums its cells' forces in serial order on any number of ranks: the gauges and
+    every field of every frame are the serial run's to the last bit (the velocity of a ghost
+    vertex of an owned cell included), the energy totals to round-off."""
+    from pfdem.output.compare import differences
+
+    one, g1, e1 = run_ring(tmp_path, 0.5e-3, ranks=1, extra=["output.every=0.5e-6"])
+    two, g2, e2 = run_ring(tmp_path, 0.5e-3, ranks=2, extra=["output.every=0.5e-6"])
+    assert (one / "gauges.csv").read_bytes() == (two / "gauges.csv").read_bytes()
+    assert differences(one, two, other_ranks=True) == []
 
 
 def test_viscous_damping_dissipates_and_keeps_the_balance(tmp_path):

@@ -29,14 +29,17 @@ import numpy as np
 #: summary.json keys (dotted) that measure the machine, not the physics.
 MACHINE_KEYS = ("wall_time_s", "stepping_time_s", "cell_steps_per_s", "timing.", "peak_memory_mb",
                 "contact.search_time_s", "ranks")
-#: summary.json keys that count each rank's own candidate lists (summed over the ranks).
-PER_RANK_KEYS = ("contact.additions", "contact.max_candidate_pairs", "contact.pair_evaluations",
+#: summary.json keys that count work each rank does on its own share (its candidate lists, its
+#: cells at rest), summed over the ranks: they depend on the partition.
+PER_RANK_KEYS = ("active_set.skipped_cell_steps_fraction", "contact.additions", "contact.max_candidate_pairs", "contact.pair_evaluations",
                  "contact.pairs_skipped_apart", "contact.rebuilds")
 #: summary.json keys that are sums of each rank's share of a total: equal to round-off only.
 SUMMED_KEYS = ("energy.", "fracture.crack_length_m.", "fracture.damaged_length_m.", "fracture.intergranular_fraction")
 HISTORIES = ("gauges.csv", "energy.csv", "load.csv")
 #: Relative tolerance of the summed totals between rank counts.
 ROUND_OFF = 1e-12
+#: The balance error is a difference of nearly equal sums over the work: its round-off is larger.
+BALANCE_ROUND_OFF = 1e-9
 
 
 def _flatten(data: dict, prefix: str = "") -> dict:
@@ -68,14 +71,16 @@ def summary_differences(a: Path, b: Path, other_ranks: bool = False) -> list[str
         if _matches(key, MACHINE_KEYS) or (other_ranks and _matches(key, PER_RANK_KEYS)):
             continue
         rtol = ROUND_OFF if other_ranks and _matches(key, SUMMED_KEYS) else 0.0
+        if other_ranks and key == "energy.max_abs_balance_error":
+            rtol = BALANCE_ROUND_OFF
         if key not in sa or key not in sb or not _close(sa[key], sb[key], rtol):
             out.append(f"summary.json {key}: {sa.get(key)!r} != {sb.get(key)!r}")
     return out
 
 
 def history_differences(a: Path, b: Path, other_ranks: bool = False) -> list[str]:
-    """The history files that differ (energy.csv to round-off with ``other_ranks``: its balance
-    error, a difference of nearly equal sums, to round-off of the external work)."""
+    """The history files that differ (energy.csv to round-off with ``other_ranks``, its balance
+    error to BALANCE_ROUND_OFF, relative or absolute)."""
     out = []
     for name in HISTORIES:
         ta, tb = (a / name).read_text(), (b / name).read_text()
@@ -85,7 +90,7 @@ def history_differences(a: Path, b: Path, other_ranks: bool = False) -> list[str
             ra, rb = (np.genfromtxt(p / name, delimiter=",", names=True) for p in (a, b))
             if ra.shape == rb.shape and all(np.allclose(ra[k], rb[k], rtol=ROUND_OFF, atol=0)
                                             for k in ra.dtype.names if k != "balance_error") and np.allclose(
-                    ra["balance_error"], rb["balance_error"], rtol=0, atol=ROUND_OFF * 1e3):
+                    ra["balance_error"], rb["balance_error"], rtol=BALANCE_ROUND_OFF, atol=BALANCE_ROUND_OFF):
                 continue
         la, lb = ta.splitlines(), tb.splitlines()
         first = next((i for i, (x, y) in enumerate(zip(la, lb)) if x != y), min(len(la), len(lb)))

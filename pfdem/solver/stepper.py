@@ -241,6 +241,8 @@ class Simulation:
         w_coh = 0.0  # energy dissipated by damage growth on owned edges
         w_visc = 0.0  # energy dissipated by viscous damping
         stability, others = monitors[0], monitors[1:]
+        # On a continuous mesh an owned cell may have a ghost vertex, whose v the kick does not form.
+        ghost_velocities = not m.intrinsic
         start = StepState(self, 0.0, 0, dt, False, u, v0, w_ext, 0.0, ratio, p, nsteps)
         for mon in monitors:
             mon.start(start)
@@ -315,6 +317,8 @@ class Simulation:
                 t1 = time.perf_counter()
             else:
                 kick(m.computed.moving, f, inv_mass, v_half, v_now, dt)
+                if ghost_velocities and (check or any(mon.reads_fields for mon in due)):
+                    self.exchange.refresh(v_now)  # the monitors read v on the owned cells' ghost vertices
                 t1 = time.perf_counter()
                 clock["kick"] += t1 - t0
             if check:
