@@ -20,6 +20,8 @@ BAD = [
     (["--set", "seed=1.5"], "seed"),
     (["--set", "solver.active_set=1"], "solver.active_set"),
     (["--set", "solver.flush_subnormals='yes'"], "solver.flush_subnormals"),
+    # Below the isentrope's range: the products could not fill the hole at so low a pressure.
+    (["--set", "explosive.initial_pressure=1e4"], "explosive.initial_pressure"),
 ]
 
 

@@ -38,6 +38,16 @@ class Isentrope:
         lv = np.log(np.maximum(np.asarray(v, float), 1.0))
         return np.exp(np.interp(lv, self.log_v, self.log_p))
 
+    @property
+    def largest_volume(self) -> float:
+        """The largest relative volume tabulated."""
+        return float(np.exp(self.log_v[-1]))
+
+    @property
+    def lowest_pressure(self) -> float:
+        """The pressure at the largest relative volume tabulated, Pa: the lowest :meth:`volume_at` takes."""
+        return float(np.exp(self.log_p[-1]))
+
     def volume_at(self, pressure: float) -> float:
         """The relative volume where the isentrope's pressure equals ``pressure`` (p falls with v)."""
         lp = np.log(pressure)

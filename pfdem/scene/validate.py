@@ -78,12 +78,18 @@ def validate(scene: Scene) -> None:
 
     e = scene.explosive
     if e.load == "jwl":
+        from pfdem.laws.jwl import isentrope
         from pfdem.laws.loads import explosion_pressure
 
         p1 = explosion_pressure(e)
         if e.initial_pressure >= p1:
             fail("explosive.initial_pressure", e.initial_pressure,
                  f"must be below the constant-volume explosion pressure p(1, E0) = {p1:.4g} Pa of these JWL constants")
+        products = isentrope(e.A, e.B, e.R1, e.R2, e.omega, e.E0)
+        if e.initial_pressure < products.lowest_pressure:
+            fail("explosive.initial_pressure", e.initial_pressure,
+                 f"must be at least {products.lowest_pressure:.4g} Pa, the products' pressure at the largest "
+                 f"relative volume of the isentrope ({products.largest_volume:.3g}) for these JWL constants")
     if e.load == "table":
         path = resolve_path(scene, e.file)
         if not e.file or not path.is_file():
