@@ -31,6 +31,7 @@ import csv
 import itertools
 import json
 import os
+import signal
 import subprocess
 import time
 import tomllib
@@ -162,35 +163,58 @@ def run_sweep(sweep: Sweep, out: Path, say=print) -> dict:
     if len(todo) < len(sweep.cases):
         say(f"  {len(sweep.cases) - len(todo)} of {len(sweep.cases)} cases already complete in {out}")
     running = {}
-    while todo or running:
-        while todo and len(running) < sweep.parallel:
-            case = todo.pop(0)
-            folder = out / case.name
-            folder.mkdir(exist_ok=True)
-            (folder / "failed.txt").unlink(missing_ok=True)
-            log = open(folder / "run.log", "w")
-            proc = subprocess.Popen(command(sweep, case, folder), stdout=log, stderr=subprocess.STDOUT,
-                                    start_new_session=True)
-            running[case.name] = (proc, log, time.perf_counter())
-            say(f"  {case.name}: started ({' '.join([case.scene, *settings(sweep, case)])})")
-        time.sleep(0.1)
-        for name, (proc, log, start) in list(running.items()):
-            if proc.poll() is None:
-                continue
-            log.close()
-            del running[name]
-            folder = out / name
-            if proc.returncode == 0 and complete(folder):
-                status[name] = "done"
-                say(f"  {name}: done in {time.perf_counter() - start:.1f} s")
-            else:
-                message = launch.last_error(folder / "run.log")
-                (folder / "failed.txt").write_text(f"exit status {proc.returncode}\n{message}\n")
-                status[name] = "failed"
-                say(f"  {name}: failed (exit {proc.returncode}): {message}")
-            write_tables(sweep, out, status)
+    try:
+        while todo or running:
+            while todo and len(running) < sweep.parallel:
+                case = todo.pop(0)
+                folder = out / case.name
+                folder.mkdir(exist_ok=True)
+                (folder / "failed.txt").unlink(missing_ok=True)
+                log = open(folder / "run.log", "w")
+                proc = subprocess.Popen(command(sweep, case, folder), stdout=log, stderr=subprocess.STDOUT,
+                                        start_new_session=True)
+                running[case.name] = (proc, log, time.perf_counter())
+                say(f"  {case.name}: started ({' '.join([case.scene, *settings(sweep, case)])})")
+            time.sleep(0.1)
+            for name, (proc, log, start) in list(running.items()):
+                if proc.poll() is None:
+                    continue
+                log.close()
+                del running[name]
+                folder = out / name
+                if proc.returncode == 0 and complete(folder):
+                    status[name] = "done"
+                    say(f"  {name}: done in {time.perf_counter() - start:.1f} s")
+                else:
+                    message = launch.last_error(folder / "run.log")
+                    (folder / "failed.txt").write_text(f"exit status {proc.returncode}\n{message}\n")
+                    status[name] = "failed"
+                    say(f"  {name}: failed (exit {proc.returncode}): {message}")
+                write_tables(sweep, out, status)
+    except BaseException:
+        # Interrupted (Ctrl-C) or failed: the cases run in their own process groups, which a
+        # Ctrl-C on the terminal does not reach, so stop them; a later sweep reruns them.
+        stop(running, say)
+        write_tables(sweep, out, status)
+        raise
     write_tables(sweep, out, status)
     return status
+
+
+def stop(running: dict, say, grace: float = 5.0) -> None:
+    """End the running cases' process groups: SIGTERM, then SIGKILL after ``grace`` seconds."""
+    for name, (proc, log, _) in running.items():
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGTERM)
+    deadline = time.perf_counter() + grace
+    for name, (proc, log, _) in running.items():
+        try:
+            proc.wait(max(0.0, deadline - time.perf_counter()))
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+        log.close()
+        say(f"  {name}: stopped (it reruns when the sweep resumes)")
 
 
 def flatten(data, prefix=""):

@@ -143,3 +143,46 @@ def test_a_reduced_grain_boundary_sweep_turns_fracture_intergranular(tmp_path):
     r = run_pfdem("plot", str(out))
     assert r.returncode == 0, r.stderr
     assert (out / "fracture.png").stat().st_size > 10_000 and (out / "ppv.png").stat().st_size > 10_000
+
+
+def pfdem_processes(marker: str) -> list[int]:
+    """The pids of the processes whose command line contains ``marker`` (this one's excepted)."""
+    import os
+    from pathlib import Path
+
+    pids = []
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit() and int(entry.name) != os.getpid():
+            try:
+                if marker in (entry / "cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace"):
+                    pids.append(int(entry.name))
+            except OSError:
+                pass
+    return pids
+
+
+def test_an_interrupted_sweep_stops_the_cases_it_started(tmp_path):
+    """Ctrl-C on a sweep: the cases it started (each in its own process group, which the
+    terminal's interrupt does not reach) are stopped with it, and stay pending: a resumed
+    sweep reruns them."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    path = write(tmp_path, 'base = "paper-baseline"\nparallel = 2\n[set]\nt_end = 30e-6\n"output.every" = 0\n'
+                           '[grid]\nseed = [1, 2]\n')
+    out = tmp_path / "interrupted"
+    sweep = subprocess.Popen([sys.executable, "-m", "pfdem", "sweep", str(path), "-o", str(out), "-q"])
+    logs = [out / f"case-00{k}" / "run.log" for k in (0, 1)]
+    deadline = time.time() + 60
+    while not all(log.is_file() for log in logs) or len(pfdem_processes(str(out / "case-"))) < 2:
+        assert time.time() < deadline and sweep.poll() is None
+        time.sleep(0.2)
+    sweep.send_signal(signal.SIGINT)
+    assert sweep.wait(timeout=30) == 130
+    time.sleep(0.5)
+    assert pfdem_processes(str(out / "case-")) == []
+    rows = list(csv.DictReader(open(out / "summary.csv")))
+    assert [r["status"] for r in rows] == ["pending", "pending"]
+    assert not any((out / f"case-00{k}" / "summary.json").exists() for k in (0, 1))
