@@ -65,3 +65,31 @@ def test_a_changed_law_rebuilds_the_cached_kernel_that_inlines_it(tmp_path):
     assert list(pkg.rglob("*.nbi"))
     assert drop_stale_cache(pkg) is False
     assert list(pkg.rglob("*.nbi"))
+
+
+WARM_THEN_RUN = textwrap.dedent("""
+    import petsc4py
+    petsc4py.init([])
+    from mpi4py import MPI
+    from pfdem.mesh import build_mesh
+    from pfdem.partition import distribute
+    from pfdem.scene import load_scene
+    from pfdem.solver.kernels.contact import contact_forces
+    from pfdem.solver.stepper import Simulation
+
+    scene = load_scene("paper-baseline", ["t_end=1.5e-6", "geometry.h_outer=1.2e-3"])
+    sim = Simulation(scene, distribute(build_mesh(scene), MPI.COMM_WORLD, overlap=4), MPI.COMM_WORLD)
+    warmed = list(contact_forces.signatures)
+    sim.run()
+    assert sim.contact.on and sim.contact.evaluated > 0, "contact did not act"
+    print(len(warmed), len(contact_forces.signatures))
+""")
+
+
+def test_the_warm_up_compiles_the_contact_kernel_the_run_calls():
+    """Set-up compiles the pair kernel for the array types the time loop passes it: contact
+    starting mid-run adds no compilation inside the loop (a fresh process: no test before it
+    has compiled any variant)."""
+    r = subprocess.run([sys.executable, "-c", WARM_THEN_RUN], capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.split() == ["1", "1"]

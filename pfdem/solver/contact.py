@@ -167,6 +167,12 @@ class Contact:
         order = np.argsort(verts, kind="stable")
         self.star_vertex = verts[order]
         self.star_cell = (order // 3).astype(np.int32)
+        # No candidate pair yet: an empty list with the dtypes of every list a search makes (its
+        # cells are the stars' int32), which warm_up compiles the pair kernel for.
+        none = np.zeros(0, self.star_cell.dtype)
+        a, b, self.pair_key = self._canonical_pairs(none, none)
+        for name, value in self._pair_data(a, b).items():
+            setattr(self, name, value)
 
     def _cell_pair_key(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         """One integer per unordered pair of local cells (the bond lookup's key)."""
@@ -298,8 +304,10 @@ class Contact:
         """Per pair: counted here, the cohesive edge joining it (-1 if none), kappa, trusted."""
         m = self.model
         key = self._cell_pair_key(a, c)
-        pos = np.minimum(np.searchsorted(self.bond_key, key), len(self.bond_key) - 1)
-        bond = np.where(self.bond_key[pos] == key, self.bond_order[pos], -1)
+        bond = np.full(len(key), -1, np.int64)
+        if len(self.bond_key):  # a rank may have no cohesive edge
+            pos = np.minimum(np.searchsorted(self.bond_key, key), len(self.bond_key) - 1)
+            bond = np.where(self.bond_key[pos] == key, self.bond_order[pos], bond)
         # kappa = factor E / h^2 with h^2 the two cells' areas together (h^2 for two legs-h halves).
         kappa = self.factor * np.minimum(self.cell_E[a], self.cell_E[c]) / (m.area[a] + m.area[c])
         # Each pair is decided on its own, so it only needs both owners to hold both cells.
@@ -386,6 +394,12 @@ class Contact:
         self.skipped += skipped
         self.potential = potential
         return dissipated
+
+    def warm_up(self) -> None:
+        """Compile (or load from numba's cache) the pair kernel for the very array types the run
+        passes it, on the empty list: at the first contact it then starts at once."""
+        u = np.zeros_like(self.model.X)
+        self.forces(u, u, 1.0, np.zeros_like(u))
 
     def figures(self, released: int) -> dict:
         """summary.json ``contact`` (collective): the edges released to contact (``released`` of them

@@ -83,6 +83,8 @@ class Simulation:
         self.step = timestep.StableStep(scene, self.model, self.contact, comm)
         self.beta, self.dt_stable, self.nsteps = self.step.beta, self.step.dt_stable, self.step.nsteps
         kernels.warm_up()
+        if self.contact.enabled:
+            self.contact.warm_up()
         if self.beta > 0 and self.model.edges.count:  # the damping's cohesive part uses the numpy laws' ufuncs
             law.tractions(*np.zeros((3, 1)), *np.ones((2, 1)))
         self.raised_edges = self.model.edges.raised_count(comm)

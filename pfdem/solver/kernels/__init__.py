@@ -15,19 +15,15 @@ from __future__ import annotations
 import numpy as np
 
 from pfdem.solver.kernels.bulk import bulk_forces
-from pfdem.solver.kernels.contact import contact_forces
 
 
 def warm_up() -> None:
-    """Compile (or load from the cache) the kernels that first run inside the time loop (damping,
-    contact) on a tiny problem; the force kernels first run at step 0, before the loop's clock."""
+    """Compile (or load from the cache) the bulk kernel of the damping forces, which first runs
+    inside the time loop, on a tiny problem; the force kernels first run at step 0, before the
+    loop's clock, and contact warms its own kernel up (:meth:`pfdem.solver.contact.Contact.warm_up`)."""
     u = np.zeros((6, 2))
     f = np.zeros((6, 2))
     nodes = np.arange(6).reshape(2, 3)
     grad = np.ones((2, 3, 2))
     one = np.ones(2)
     bulk_forces(u, nodes, np.arange(2), grad, one, one, one, False, f)
-    none = np.zeros(0, np.int64)
-    contact_forces(u, np.arange(12.0).reshape(6, 2), u, none, none, none, np.ones(0, np.bool_), np.ones(0), nodes,
-                   np.ones(6, np.bool_), np.ones(0, np.bool_), np.ones(0, np.bool_), np.ones(6), 0.5, 1.0,
-                   np.zeros(2), np.zeros(0), 0.0, f)
