@@ -106,7 +106,9 @@ def test_viscous_damping_dissipates_and_keeps_the_balance(tmp_path):
 
 
 def test_corotational_kinematics_agree_with_small_strain_at_small_strain(tmp_path):
-    _, g_small, _ = run_ring(tmp_path, 0.5e-3)
+    _, g_small, _ = run_ring(tmp_path, 0.5e-3, extra=["solver.kinematics='small_strain'"], name="small")
     _, g, _ = run_ring(tmp_path, 0.5e-3, extra=["solver.kinematics='corotational'"], name="corot")
-    # strains here are ~1e-3, so the two kinematics differ at that relative level only
+    # Two kinematics did run (their gauges differ) ...
+    assert not np.array_equal(g["vx"], g_small["vx"])
+    # ... and as the strains here are ~1e-3, they differ at that relative level only.
     assert np.abs(g["vx"] - g_small["vx"]).max() < 1e-2 * np.abs(g_small["vx"]).max()

@@ -25,7 +25,10 @@ def test_grain_areas_reproduce_fractions_and_sizes():
     areas, d = t.areas(), t.equivalent_diameters()
     box = np.prod(s.microstructure.box)
     assert areas.sum() == pytest.approx(box, rel=1e-9)
-    expected = grain_counts([0.65, 0.35], [4e-3, 5e-3], box)
+    # N = round(f A / (pi/4 d^2 (1 + cv^2))) with cv = 0.35, by hand for the 50 mm box:
+    # feldspar 0.65 * 2500 / (0.7854 * 16 * 1.1225) = 115.2, quartz 0.35 * 2500 / (0.7854 * 25 * 1.1225) = 39.7.
+    expected = [115, 40]
+    assert grain_counts([0.65, 0.35], [4e-3, 5e-3], box).tolist() == expected
     for m, mineral in enumerate(s.minerals):
         mine = t.mineral == m
         assert mine.sum() == expected[m]

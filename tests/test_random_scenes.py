@@ -1,6 +1,6 @@
-"""Property: any valid scene either finishes with finite fields and a closed energy balance, or
-stops with exit 3 and one line saying why. Never a traceback, never NaN in an output file,
-never a silent blow-up. Scenes are drawn by hypothesis over sizes, materials, strengths, seeds,
+"""Property: any valid scene stepped below the stable limit (cfl < 1) finishes with finite
+fields and a closed energy balance. Never a traceback, never an instability, never NaN in an
+output file, never a silent blow-up. Scenes are drawn by hypothesis over sizes, materials, strengths, seeds,
 loads, steps and kinematics on small meshes (derandomized, so CI sees the same examples; a
 hunt with fresh examples: PFDEM_RANDOM_SCENES=200 ./run python -m pytest tests/test_random_scenes.py)."""
 
@@ -74,17 +74,14 @@ def finite_outputs(out):
 @settings(max_examples=EXAMPLES, deadline=None, derandomize=not HUNT, database=None, phases=[Phase.generate],
           suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
 @given(sets=scenes())
-def test_a_valid_scene_finishes_balanced_or_stops_with_exit_3(sets, tmp_path_factory):
+def test_a_valid_scene_below_the_stable_step_finishes_finite_and_balanced(sets, tmp_path_factory):
     out = tmp_path_factory.mktemp("random")
     args = [a for s in sets for a in ("--set", s)]
     r = run_pfdem("run", "paper-baseline", "-o", str(out), "-q", *args)
     assert "Traceback" not in r.stderr, r.stderr
-    assert r.returncode in (0, 3), (r.returncode, r.stderr, sets)
+    # Every scene drawn is valid and steps at a cfl below 1: it must finish, not stop unstable.
+    assert r.returncode == 0, (r.returncode, r.stderr, sets)
     assert not finite_outputs(out), (finite_outputs(out), sets)
-    if r.returncode == 3:
-        lines = [line for line in r.stderr.strip().splitlines() if line.startswith("pfdem: error:")]
-        assert len(lines) == 1, r.stderr
-        return
     s = json.loads((out / "summary.json").read_text())
     assert all(math.isfinite(v) for v in (s["energy"]["external_work"], s["energy"]["kinetic"], s["dt"]))
     e = np.genfromtxt(out / "energy.csv", delimiter=",", names=True)
