@@ -79,7 +79,9 @@ def grain_boundary_stress(out: Path, t: float, annulus=(2.5e-3, 8e-3)) -> str:
         vm = f[f"frames/{sorted(f['frames'])[k]}/von_mises"][:]
         edges = f["cohesive/geometry"][:][f["cohesive/topology"][:]]
         kind = f["cohesive/kind"][:]
-    key = lambda a, b: tuple(sorted((tuple(np.round(a, 12)), tuple(np.round(b, 12)))))
+    def key(a, b):  # an edge by its end points, either way round
+        return tuple(sorted((tuple(np.round(a, 12)), tuple(np.round(b, 12)))))
+
     boundary = {key(*e) for e in edges[kind == 1]}
     on_gb = np.array([any(key(c[i], c[(i + 1) % 3]) in boundary for i in range(3)) for c in cells])
     r = np.hypot(*cells.mean(1).T)
@@ -159,9 +161,11 @@ def load_figures(sweep: Path):
             print(f"p{p}-gb-{gb}: broken {fr['broken']}, igf {fr['intergranular_fraction']:.3f} "
                   f"(GB share of edges {share:.3f}), crushed {z['crushed_radius_m'] * 1e3:.2f} mm, "
                   f"radial {z['radial_cracks']} (longest {z['max_radial_crack_m'] * 1e3:.2f} mm), "
-                  f"circumferential {z['circumferential_cracks']} ({z['circumferential_crack_length_m'] * 1e3:.1f} mm), "
+                  f"circumferential {z['circumferential_cracks']} "
+                  f"({z['circumferential_crack_length_m'] * 1e3:.1f} mm), "
                   f"wall {s['wall_time_s']:.1f} s")
-        ax.plot([float(p) for p in pressures], igf, marker=marker, label=f"grain boundaries {gb}/{2 * int(gb) if gb == '30' else 40} MPa")
+        ax.plot([float(p) for p in pressures], igf, marker=marker,
+                label=f"grain boundaries {gb}/{2 * int(gb) if gb == '30' else 40} MPa")
     ax.axhline(share, color="k", ls=":", lw=0.8, label="grain-boundary share of all edges")
     ax.set_xlabel("borehole pressure (GPa)")
     ax.set_ylabel("intergranular fraction")

@@ -21,10 +21,10 @@ import numpy as np
 
 here = Path(__file__).resolve().parent
 sys.path.insert(0, str(here.parent / "tests"))
-from pfdem.bench.axisymmetric import radial_velocity  # noqa: E402
 from test_elastic_ring import GAUGES, T_END, ring_scene  # noqa: E402
 
 from pfdem import launch  # noqa: E402
+from pfdem.bench.axisymmetric import radial_velocity  # noqa: E402
 from pfdem.laws.loads import TableLoad  # noqa: E402
 from pfdem.scene import load_scene  # noqa: E402
 
@@ -83,7 +83,8 @@ for k in ("external_work", "kinetic", "strain", "cohesive_elastic", "dissipated"
     ax.semilogy(e["t"] * 1e6, np.maximum(e[k], 1e-6), label=k)
 ax.set_xlabel("t (us)")
 ax.set_ylabel("energy (J per m of thickness)")
-ax.set_title(f"paper baseline: max |balance error| {np.abs(e['balance_error'][e['external_work'] > 0.01 * e['external_work'].max()]).max():.1e}")
+working = e["external_work"] > 0.01 * e["external_work"].max()
+ax.set_title(f"paper baseline: max |balance error| {np.abs(e['balance_error'][working]).max():.1e}")
 ax.legend(fontsize=8)
 fig.tight_layout()
 fig.savefig(figures / "baseline-energy.png", dpi=120)

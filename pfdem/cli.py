@@ -10,17 +10,23 @@ import argparse
 import sys
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from pfdem import __version__
 from pfdem.errors import PfdemError, SceneError
 from pfdem.parallel import stop_all_if_alone
 from pfdem.partition import PARTITIONERS  # a plain tuple: importing it loads no PETSc
 
+if TYPE_CHECKING:
+    from collections.abc import Callable
+
+    from mpi4py import MPI
+
 
 class Parser(argparse.ArgumentParser):
     """argparse that raises SceneError (exit 2, one line) instead of printing usage and exiting."""
 
-    def error(self, message: str):
+    def error(self, message: str) -> None:
         raise SceneError(f"{self.prog}: {message}")
 
 
@@ -44,7 +50,8 @@ def parser() -> argparse.ArgumentParser:
     run = scene_command("run", "run one simulation; write the fields, histories and summary to OUT", output=True)
     run.epilog = "exit status 3: the simulation became numerically unstable"
     for c in (mesh, run):
-        c.add_argument("--partitioner", default="metis", choices=PARTITIONERS, help="metis (default), ptscotch or simple")
+        c.add_argument("--partitioner", default="metis", choices=PARTITIONERS,
+                       help="metis (default), ptscotch or simple")
     sweep = sub.add_parser("sweep", help="run a parameter sweep: one pfdem run per case, a summary table")
     sweep.add_argument("sweep", help="sweep file (.toml) or sweep preset name (e.g. paper-sweep)")
     sweep.add_argument("-o", "--output", required=True, metavar="OUT", help="output folder (a sweep resumes in it)")
@@ -124,7 +131,7 @@ def mpi_rank() -> int:
     return 0
 
 
-def init_petsc(petsc_args: list[str]):
+def init_petsc(petsc_args: list[str]) -> MPI.Comm:
     import petsc4py
 
     petsc4py.init(["pfdem"] + petsc_args)
@@ -133,7 +140,7 @@ def init_petsc(petsc_args: list[str]):
     return MPI.COMM_WORLD
 
 
-def cmd_scene(args, petsc_args) -> int:
+def cmd_scene(args: argparse.Namespace, petsc_args: list[str]) -> int:
     from pfdem.scene import load_scene, scene_to_toml, warnings
 
     scene = load_scene(args.scene, args.overrides)
@@ -144,7 +151,7 @@ def cmd_scene(args, petsc_args) -> int:
     return 0
 
 
-def prepare(args, petsc_args):
+def prepare(args: argparse.Namespace, petsc_args: list[str]) -> tuple:
     """Scene, communicator, mesh (rank 0) and its distribution: what mesh and run share."""
     from pfdem.scene import load_scene, warnings
 
@@ -174,13 +181,13 @@ def prepare(args, petsc_args):
     return scene, comm, mesh, part, t_mesh, t_part
 
 
-def speaker(quiet: bool, comm=None):
+def speaker(quiet: bool, comm: MPI.Comm | None = None) -> Callable[..., None]:
     """print (flushed) unless quiet; under MPI on rank 0 only."""
     talks = not quiet and (comm is None or comm.rank == 0)
     return (lambda *a: print(*a, flush=True)) if talks else (lambda *a: None)
 
 
-def cmd_mesh(args, petsc_args) -> int:
+def cmd_mesh(args: argparse.Namespace, petsc_args: list[str]) -> int:
     from pfdem.output import write_scene
     from pfdem.output.xdmf import write_mesh
     from pfdem.stats import mesh_statistics, partition_statistics
@@ -200,7 +207,7 @@ def cmd_mesh(args, petsc_args) -> int:
     return 0
 
 
-def cmd_run(args, petsc_args) -> int:
+def cmd_run(args: argparse.Namespace, petsc_args: list[str]) -> int:
     from pfdem.output import run_monitors, write_scene
     from pfdem.output.summary import mesh_figures
     from pfdem.solver.stepper import Simulation
@@ -216,7 +223,8 @@ def cmd_run(args, petsc_args) -> int:
         f"(stable estimate {sim.dt_stable:.4g} s, cfl {scene.solver.cfl}), {sim.nsteps} steps to {scene.t_end:.4g} s"
         + (" at the first step (adaptive: re-estimated as the stiffness changes)" if sim.adaptive else ""))
     if sim.raised_edges:
-        say(f"  {sim.raised_edges} cohesive edges use a penalty raised to K = t0^2 / G_min so that softening is possible")
+        say(f"  {sim.raised_edges} cohesive edges use a penalty raised to K = t0^2 / G_min so that softening "
+            "is possible")
     monitors = run_monitors(out, sim, say, mesh_figures(mesh, sim.model.intrinsic) if comm.rank == 0 else None, t0)
     timing = sim.run(monitors)
     summary = monitors[-1].written
@@ -229,7 +237,7 @@ def cmd_run(args, petsc_args) -> int:
     return 0
 
 
-def cmd_sweep(args, petsc_args) -> int:
+def cmd_sweep(args: argparse.Namespace, petsc_args: list[str]) -> int:
     from pfdem.errors import PfdemError as Failed
     from pfdem.sweep import read_sweep, run_sweep
 
@@ -241,11 +249,12 @@ def cmd_sweep(args, petsc_args) -> int:
     failed = sorted(name for name, s in status.items() if s != "done")
     say(f"  wrote {Path(args.output) / 'summary.csv'} and statistics.csv")
     if failed:
-        raise Failed(f"{len(failed)} of {len(status)} sweep cases failed ({', '.join(failed)}); see OUT/<case>/failed.txt")
+        raise Failed(f"{len(failed)} of {len(status)} sweep cases failed ({', '.join(failed)}); "
+                     "see OUT/<case>/failed.txt")
     return 0
 
 
-def cmd_plot(args, petsc_args) -> int:
+def cmd_plot(args: argparse.Namespace, petsc_args: list[str]) -> int:
     from pfdem.plot import plot_run, plot_sweep
 
     say = speaker(args.quiet)
@@ -266,7 +275,7 @@ def cmd_plot(args, petsc_args) -> int:
     return 0
 
 
-def number_list(option: str, text: str, kind=float) -> list:
+def number_list(option: str, text: str, kind: type = float) -> list:
     """A comma-separated list of numbers from the command line, or one clear error naming the option."""
     try:
         values = [kind(v) for v in text.split(",") if v.strip()]
@@ -277,14 +286,14 @@ def number_list(option: str, text: str, kind=float) -> list:
     return values
 
 
-def cmd_bench(args, petsc_args) -> int:
+def cmd_bench(args: argparse.Namespace, petsc_args: list[str]) -> int:
     say = speaker(args.quiet)
     if args.benchmark == "accuracy":
         from pfdem.bench import accuracy
 
         families = choices("families", args.families, ("ring", "penalty", "fracture"))
-        accuracy.run(Path(args.output), families, number_list("sizes", args.sizes), number_list("factors", args.factors),
-                     number_list("seeds", args.seeds, int), say)
+        accuracy.run(Path(args.output), families, number_list("sizes", args.sizes),
+                     number_list("factors", args.factors), number_list("seeds", args.seeds, int), say)
         say(f"  wrote {Path(args.output) / 'work_precision.csv'}")
     elif args.benchmark == "stability":
         from pfdem.bench import stability

@@ -29,11 +29,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from mpi4py import MPI
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
+
+if TYPE_CHECKING:
+    from collections.abc import Sequence
 
 BINS = 20
 MIN_EDGES = 3
@@ -67,7 +71,8 @@ class BrokenEdges:
     length: np.ndarray
 
 
-def crushed_radius(r_all: np.ndarray, r_broken: np.ndarray, inner: float, outer: float, comm, bins: int = BINS) -> float:
+def crushed_radius(r_all: np.ndarray, r_broken: np.ndarray, inner: float, outer: float, comm: MPI.Comm,
+                   bins: int = BINS) -> float:
     """Outer radius of the run of radial bins from the wall in which more than half the edges are broken.
 
     r_all, r_broken: midpoint radii of this rank's edges, all and broken, m.
@@ -97,7 +102,8 @@ def _wrap(angle: np.ndarray) -> np.ndarray:
     return np.pi - np.mod(np.pi - angle, 2 * np.pi)
 
 
-def crack_labels(vertices: np.ndarray, xy: np.ndarray, center, comm):
+def crack_labels(vertices: np.ndarray, xy: np.ndarray, center: Sequence[float],
+                 comm: MPI.Comm) -> tuple[np.ndarray, np.ndarray]:
     """Label each edge by its crack: the smallest serial vertex id of the connected set it belongs to.
 
     Returns (label per edge, reference angle per edge): the reference angle is the polar angle
@@ -175,7 +181,7 @@ def _agree_on_labels(comm, uniq, comp, label, ref):
             return label, ref
 
 
-def crack_summaries(edges: BrokenEdges, center, comm):
+def crack_summaries(edges: BrokenEdges, center: Sequence[float], comm: MPI.Comm) -> tuple:
     """Per crack (connected set of the given edges): edge count, path length, length-weighted radius sum,
     r_min, r_max over its end points and its angular extent, as arrays over the cracks this rank
     holds the label of (each crack on exactly one rank)."""
@@ -201,15 +207,17 @@ def crack_summaries(edges: BrokenEdges, center, comm):
     return count, path, r_weighted / np.maximum(path, 1e-300), r_min, r_max, a_max - a_min, inv
 
 
-def radial_oriented(xy: np.ndarray, center) -> np.ndarray:
+def radial_oriented(xy: np.ndarray, center: Sequence[float]) -> np.ndarray:
     """Edges within EDGE_ANGLE of the radial direction at their midpoint: |t . e_r| >= cos(EDGE_ANGLE)."""
     t = xy[:, 1] - xy[:, 0]
     e_r = xy.mean(1) - center
-    cos = np.abs(np.einsum("ij,ij->i", t, e_r)) / np.maximum(np.linalg.norm(t, axis=1) * np.linalg.norm(e_r, axis=1), 1e-300)
+    cos = np.abs(np.einsum("ij,ij->i", t, e_r)) / np.maximum(np.linalg.norm(t, axis=1) * np.linalg.norm(e_r, axis=1),
+                                                             1e-300)
     return cos >= math.cos(EDGE_ANGLE)
 
 
-def classify_cracks(edges: BrokenEdges, center, inner: float, outer: float, comm, per_edge: bool = False):
+def classify_cracks(edges: BrokenEdges, center: Sequence[float], inner: float, outer: float, comm: MPI.Comm,
+                    per_edge: bool = False) -> dict | tuple[dict, np.ndarray]:
     """Radial and circumferential cracks among the broken edges outside the crushed zone (module docstring).
 
     Returns the zone figures; with ``per_edge`` (one rank only) also each edge's class:
@@ -217,7 +225,10 @@ def classify_cracks(edges: BrokenEdges, center, inner: float, outer: float, comm
     """
     center = np.asarray(center, float)
     radial_edges = radial_oriented(edges.xy, center)
-    part = lambda sel: BrokenEdges(edges.vertices[sel], edges.xy[sel], edges.length[sel])
+
+    def part(sel):
+        return BrokenEdges(edges.vertices[sel], edges.xy[sel], edges.length[sel])
+
     count_r, path_r, _, rmin_r, rmax_r, da_r, inv_r = crack_summaries(part(radial_edges), center, comm)
     count_c, path_c, rmean_c, rmin_c, rmax_c, da_c, inv_c = crack_summaries(part(~radial_edges), center, comm)
     dr = rmax_r - rmin_r
@@ -239,8 +250,10 @@ def classify_cracks(edges: BrokenEdges, center, inner: float, outer: float, comm
     if per_edge:
         assert comm.size == 1, "per-edge classes are a one-rank (post-processing) view"
         cls = np.empty(len(edges.length), np.int8)
-        for sel, inv, count, kind in ((radial_edges, inv_r, count_r, radial), (~radial_edges, inv_c, count_c, circumferential)):
-            cls[sel] = np.where(count[inv] < MIN_EDGES, MICROCRACK, np.where(kind[inv], RADIAL if kind is radial else CIRCUMFERENTIAL, OTHER_CRACK))
+        for sel, inv, count, kind in ((radial_edges, inv_r, count_r, radial), (~radial_edges, inv_c, count_c,
+                                                                               circumferential)):
+            named = RADIAL if kind is radial else CIRCUMFERENTIAL
+            cls[sel] = np.where(count[inv] < MIN_EDGES, MICROCRACK, np.where(kind[inv], named, OTHER_CRACK))
         return local, cls
     if comm.size == 1:
         return local
@@ -248,7 +261,8 @@ def classify_cracks(edges: BrokenEdges, center, inner: float, outer: float, comm
     return {k: comm.allreduce(v, op=MPI.MAX if k in peak else MPI.SUM) for k, v in local.items()}
 
 
-def zones(r_all, broken: np.ndarray, edges_xy, vertices, lengths, center, inner: float, outer: float, comm) -> dict:
+def zones(r_all: np.ndarray, broken: np.ndarray, edges_xy: np.ndarray, vertices: np.ndarray, lengths: np.ndarray,
+          center: Sequence[float], inner: float, outer: float, comm: MPI.Comm) -> dict:
     """All zone figures for summary.json from this rank's owned edges (module docstring).
 
     r_all: midpoint radius of every owned edge; broken: which are broken; edges_xy (n, 2, 2),
@@ -257,7 +271,8 @@ def zones(r_all, broken: np.ndarray, edges_xy, vertices, lengths, center, inner:
     return _zones(r_all, broken, edges_xy, vertices, lengths, center, inner, outer, comm, False)
 
 
-def edge_zones(r_all, broken, edges_xy, vertices, lengths, center, inner: float, outer: float):
+def edge_zones(r_all: np.ndarray, broken: np.ndarray, edges_xy: np.ndarray, vertices: np.ndarray, lengths: np.ndarray,
+               center: Sequence[float], inner: float, outer: float) -> tuple[dict, np.ndarray]:
     """zones() on one rank, with each edge's class (INTACT, CRUSHED, RADIAL, ...): for figures."""
     return _zones(r_all, broken, edges_xy, vertices, lengths, center, inner, outer, MPI.COMM_SELF, True)
 

@@ -9,18 +9,23 @@ is the one line a failed run printed about why.
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from collections.abc import Sequence
 
 #: How a fresh interpreter starts the pfdem command line.
 PFDEM = (sys.executable, "-m", "pfdem")
 
 
-def command(verb: str, scene: str, out: Path, sets=(), ranks: int = 1, quiet: bool = True,
-            launcher=PFDEM) -> list[str]:
+def command(verb: str, scene: str, out: Path, sets: Sequence[str] = (), ranks: int = 1, quiet: bool = True,
+            launcher: Sequence[str] = PFDEM) -> list[str]:
     """``pfdem VERB SCENE -o OUT [-q] --set S ...``, under ``mpirun -n ranks`` for ranks > 1;
     ``launcher`` replaces ``python -m pfdem`` (e.g. ``python -c PROGRAM ARG``)."""
     cmd = [*launcher, verb, scene, "-o", str(out)] + (["-q"] if quiet else [])
@@ -47,20 +52,27 @@ class Outcome:
         return lines[-1] if lines else ""
 
 
-def run(scene: str, out: Path, sets=(), ranks: int = 1, verb: str = "run", quiet: bool = True, launcher=PFDEM,
-        prefix=()) -> Outcome:
+def clean_environment() -> dict:
+    """The environment this process started with. Once MPI is initialised here (a singleton),
+    OpenMPI has set variables in the process's C environment that make a child ``mpirun`` fail
+    silently; os.environ still holds the environment as it was at start-up."""
+    return os.environ.copy()
+
+
+def run(scene: str, out: Path, sets: Sequence[str] = (), ranks: int = 1, verb: str = "run", quiet: bool = True,
+        launcher: Sequence[str] = PFDEM, prefix: Sequence[str] = ()) -> Outcome:
     """Run ``pfdem VERB`` to the end (``prefix``: a command to run it under, e.g. /usr/bin/time) and
     collect its :class:`Outcome`."""
     cmd = [*prefix, *command(verb, scene, out, sets, ranks, quiet, launcher)]
     t0 = time.perf_counter()
-    r = subprocess.run(cmd, capture_output=True, text=True)
+    r = subprocess.run(cmd, capture_output=True, text=True, env=clean_environment())
     wall = time.perf_counter() - t0
     path = Path(out) / "summary.json"
     summary = json.loads(path.read_text()) if r.returncode == 0 and path.is_file() else None
     return Outcome(r.returncode, r.stdout, r.stderr, wall, summary)
 
 
-def summary_of(scene: str, out: Path, sets=(), ranks: int = 1, who: str = "pfdem", **options) -> dict:
+def summary_of(scene: str, out: Path, sets: Sequence[str] = (), ranks: int = 1, who: str = "pfdem", **options) -> dict:
     """The summary.json of a run that must succeed; a failure stops the caller (``who``, e.g. a
     benchmark) with the run's command and message."""
     r = run(scene, out, sets, ranks, **options)

@@ -12,8 +12,13 @@ combines the leaves' values at the owners; both take per-point arrays of one row
 from __future__ import annotations
 
 import sys
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from mpi4py import MPI
+    from petsc4py import PETSc
 
 
 def _row_type(array: np.ndarray):
@@ -28,7 +33,7 @@ def _row_type(array: np.ndarray):
     return base.Create_contiguous(per_row).Commit(), True
 
 
-def broadcast(sf, root: np.ndarray, leaf: np.ndarray) -> None:
+def broadcast(sf: PETSc.SF, root: np.ndarray, leaf: np.ndarray) -> None:
     """leaf[l] = root[r] for every edge (r -> l) of the star forest (C-contiguous arrays of one
     dtype and row shape; ``root`` and ``leaf`` may be the same array)."""
     from mpi4py import MPI
@@ -42,7 +47,7 @@ def broadcast(sf, root: np.ndarray, leaf: np.ndarray) -> None:
             unit.Free()
 
 
-def reduce(sf, leaf: np.ndarray, root: np.ndarray, op) -> None:
+def reduce(sf: PETSc.SF, leaf: np.ndarray, root: np.ndarray, op: MPI.Op) -> None:
     """root[r] = op(root[r], leaf[l]) over the leaves l of each root r (an MPI reduction op)."""
     unit, derived = _row_type(leaf)
     try:
@@ -58,7 +63,7 @@ class PointForest:
     points (``leaves``, sorted as PETSc gives them), and each ghost's owner rank and point there.
     On one rank there are no ghosts and no communication."""
 
-    def __init__(self, dm, comm):
+    def __init__(self, dm: PETSc.DMPlex, comm: MPI.Comm):
         self.comm = comm
         pstart, pend = dm.getChart()
         self.size = pend - pstart
@@ -86,14 +91,14 @@ class PointForest:
             broadcast(self.sf, root, leaf)
         return leaf
 
-    def reduce(self, leaf: np.ndarray, root: np.ndarray, op) -> np.ndarray:
+    def reduce(self, leaf: np.ndarray, root: np.ndarray, op: MPI.Op) -> np.ndarray:
         """Per-point values with every owner's row combined by ``op`` with its ghosts' rows (collective)."""
         if self.sf is not None:
             reduce(self.sf, leaf, root, op)
         return root
 
 
-def stop_all_if_alone(exc: BaseException, comm=None) -> None:
+def stop_all_if_alone(exc: BaseException, comm: MPI.Comm | None = None) -> None:
     """The one place an error raised on this rank alone stops every rank.
 
     A collective error (a :class:`~pfdem.errors.PfdemError` with ``collective`` set: every

@@ -23,6 +23,7 @@ compared cell by cell and edge by edge.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -31,10 +32,16 @@ from pfdem.mesh import Mesh
 from pfdem.mesh.topology import GRAIN_BOUNDARY, INTRAGRANULAR, count_bodies, dual_graph
 from pfdem.parallel import PointForest, broadcast
 
+if TYPE_CHECKING:
+    from types import ModuleType
+
+    from mpi4py import MPI
+    from petsc4py import PETSc
+
 PARTITIONERS = ("metis", "ptscotch", "simple")
 
 
-def petsc():
+def petsc() -> ModuleType:
     from petsc4py import PETSc
 
     return PETSc
@@ -52,7 +59,7 @@ def metis_parts(mesh: Mesh, nparts: int) -> np.ndarray:
     return np.asarray(parts, dtype=np.int64)
 
 
-def serial_plex(mesh: Mesh | None, comm):
+def serial_plex(mesh: Mesh | None, comm: MPI.Comm) -> tuple:
     """The DMPlex of the whole mesh on rank 0 (empty elsewhere), with labels.
 
     Returns the DM and, on rank 0, the DMPlex point number of every mesh edge.
@@ -80,11 +87,12 @@ def serial_plex(mesh: Mesh | None, comm):
     return dm, edge_point
 
 
-def set_label(dm, name: str, points: np.ndarray, values: np.ndarray) -> None:
+def set_label(dm: PETSc.DMPlex, name: str, points: np.ndarray, values: np.ndarray) -> None:
     PETSc = petsc()
     label = dm.getLabel(name)
     for v in np.unique(values):
-        label.setStratumIS(int(v), PETSc.IS().createGeneral(np.sort(points[values == v]).astype(PETSc.IntType), comm=PETSc.COMM_SELF))
+        label.setStratumIS(int(v), PETSc.IS().createGeneral(np.sort(points[values == v]).astype(PETSc.IntType),
+                                                            comm=PETSc.COMM_SELF))
 
 
 @dataclass
@@ -125,7 +133,7 @@ class Partition:
     def owned_cells(self) -> np.ndarray:
         return np.flatnonzero(self.owned)
 
-    def local_cells(self, serial: np.ndarray):
+    def local_cells(self, serial: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Local indices of the cells with these serial ids, and whether each is on this rank."""
         order = np.argsort(self.cell_id)
         pos = np.minimum(np.searchsorted(self.cell_id, serial, sorter=order), len(order) - 1)
@@ -133,7 +141,7 @@ class Partition:
         return local, self.cell_id[local] == serial
 
 
-def distribute(mesh: Mesh | None, comm, partitioner: str = "metis", overlap: int = 1) -> Partition:
+def distribute(mesh: Mesh | None, comm: MPI.Comm, partitioner: str = "metis", overlap: int = 1) -> Partition:
     """Build, partition and distribute the DMPlex with ``overlap`` layers of ghost cells;
     ``mesh`` is needed on rank 0 only."""
     PETSc = petsc()
@@ -153,7 +161,8 @@ def distribute(mesh: Mesh | None, comm, partitioner: str = "metis", overlap: int
                 sizes, points = np.zeros(comm.size, PETSc.IntType), np.zeros(0, PETSc.IntType)
             part.setShellPartition(comm.size, sizes, points)
         else:
-            part.setType(PETSc.Partitioner.Type.PTSCOTCH if partitioner == "ptscotch" else PETSc.Partitioner.Type.SIMPLE)
+            kinds = PETSc.Partitioner.Type
+            part.setType(kinds.PTSCOTCH if partitioner == "ptscotch" else kinds.SIMPLE)
         migration = dm.distribute(overlap=overlap)
         payload_int, payload_xy = migrate(migration, dm, payload_int, payload_xy)
     dm.setOptionsPrefix("pfdem_")
@@ -199,7 +208,8 @@ def distribute(mesh: Mesh | None, comm, partitioner: str = "metis", overlap: int
 PAYLOAD_COLUMNS = 7
 
 
-def point_payload(dm, mesh: Mesh | None, edge_point, comm):
+def point_payload(dm: PETSc.DMPlex, mesh: Mesh | None, edge_point: np.ndarray | None,
+                  comm: MPI.Comm) -> tuple[np.ndarray, np.ndarray]:
     """Per DMPlex point on rank 0: the integer payload above and each cell's 3 vertex coordinates."""
     pstart, pend = dm.getChart()
     ints = np.full((pend - pstart, PAYLOAD_COLUMNS), -1, np.int32)
@@ -220,7 +230,7 @@ def point_payload(dm, mesh: Mesh | None, edge_point, comm):
     return ints, xy
 
 
-def migrate(sf, dm, ints: np.ndarray, xy: np.ndarray):
+def migrate(sf: PETSc.SF, dm: PETSc.DMPlex, ints: np.ndarray, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Move per-point data along the migration star forest (roots: serial points on rank 0)."""
     pstart, pend = dm.getChart()
     new_ints = np.full((pend - pstart, ints.shape[1]), -1, np.int32)
@@ -230,7 +240,7 @@ def migrate(sf, dm, ints: np.ndarray, xy: np.ndarray):
     return new_ints, new_xy
 
 
-def count_edge_cut(part: "Partition", comm) -> int:
+def count_edge_cut(part: Partition, comm: MPI.Comm) -> int:
     """Interior edges whose two cells are owned by different ranks (each counted once, by the
     edge's owner; both cells of an owned edge are local through the overlap)."""
     from mpi4py import MPI

@@ -3,14 +3,24 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from collections.abc import Sequence
+
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
+    from pfdem.mesh import Mesh
+    from pfdem.microstructure.tessellation import Tessellation
 
 #: Grain tints per mineral (feldspar pinkish, quartz grey, further minerals from a cycle).
 MINERAL_COLOURS = ["#e8b4a0", "#b8c4cc", "#c9d9a6", "#e0d08c", "#a6b8d9"]
 
 
-def save(fig, path: Path) -> Path:
+def save(fig: Figure, path: Path) -> Path:
     """Lay the figure out, write it as PNG to path, free it; return path."""
     import matplotlib.pyplot as plt
 
@@ -20,7 +30,7 @@ def save(fig, path: Path) -> Path:
     return path
 
 
-def plot_mesh(mesh, path: Path, title: str = "") -> Path:
+def plot_mesh(mesh: Mesh, path: Path, title: str = "") -> Path:
     """Grains tinted by mineral, grain boundaries in black, the triangles in thin lines."""
     import matplotlib
 
@@ -35,20 +45,22 @@ def plot_mesh(mesh, path: Path, title: str = "") -> Path:
     base = np.array([matplotlib.colors.to_rgb(MINERAL_COLOURS[m % len(MINERAL_COLOURS)]) for m in mesh.cell_mineral])
     colours = np.clip(base * shade[mesh.cell_grain, None], 0, 1)
     fig, ax = plt.subplots(figsize=(7, 7), dpi=150)
-    ax.add_collection(PolyCollection(mesh.points[mesh.cells], facecolors=colours, edgecolors="#555555", linewidths=0.15))
+    ax.add_collection(PolyCollection(mesh.points[mesh.cells], facecolors=colours, edgecolors="#555555",
+                                     linewidths=0.15))
     gb = mesh.edges[mesh.edge_kind == GRAIN_BOUNDARY]
     ax.add_collection(LineCollection(mesh.points[gb], colors="k", linewidths=0.9))
     ax.autoscale()
     ax.set_aspect("equal")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
-    handles = [plt.Rectangle((0, 0), 1, 1, color=MINERAL_COLOURS[i % len(MINERAL_COLOURS)]) for i in range(len(mesh.materials))]
+    handles = [plt.Rectangle((0, 0), 1, 1,
+                             color=MINERAL_COLOURS[i % len(MINERAL_COLOURS)]) for i in range(len(mesh.materials))]
     ax.legend(handles, mesh.materials, loc="upper right")
     ax.set_title(title)
     return save(fig, path)
 
 
-def plot_tessellation(tess, names: list[str], path: Path, title: str = "") -> Path:
+def plot_tessellation(tess: Tessellation, names: list[str], path: Path, title: str = "") -> Path:
     """The tessellated box before the cut, grains tinted by mineral."""
     import matplotlib
 
@@ -82,7 +94,7 @@ def frame_times(out: Path) -> np.ndarray:
     return np.array([float(t.get("Value")) for t in series.findall("Grid/Time")])
 
 
-def cohesive_frame(out: Path, frame: int = -1, field: str = "broken"):
+def cohesive_frame(out: Path, frame: int = -1, field: str = "broken") -> tuple | None:
     """Every cohesive edge as (segments (n, 2, 2) in the reference configuration, kind (n,),
     the frame's ``field`` (n,)), read from fields.h5 (serial h5py: the file is complete);
     None without cohesive edges."""
@@ -96,7 +108,7 @@ def cohesive_frame(out: Path, frame: int = -1, field: str = "broken"):
                 f[f"frames/{name}/{field}"][:])
 
 
-def crack_segments(out: Path, frame: int = -1):
+def crack_segments(out: Path, frame: int = -1) -> tuple[np.ndarray, np.ndarray]:
     """The broken cohesive edges of a frame as (segments (n, 2, 2) in the reference
     configuration, kind (n,))."""
     edges = cohesive_frame(out, frame)
@@ -110,7 +122,7 @@ def crack_segments(out: Path, frame: int = -1):
 ZONE_COLOURS = {1: "#7f7f7f", 2: "#d62728", 3: "#1f77b4", 4: "#2ca02c", 5: "#ff9f1c"}
 
 
-def edge_zone_classes(out: Path, frame: int = -1):
+def edge_zone_classes(out: Path, frame: int = -1) -> tuple:
     """Every cohesive edge of a frame (segments (n, 2, 2), reference configuration) with its zone
     class (pfdem.fracture.edge_zones) and the zone figures, from fields.h5 and scene.toml. The
     file keeps each edge's end points; equal coordinates are one mesh vertex."""
@@ -132,7 +144,7 @@ def edge_zone_classes(out: Path, frame: int = -1):
     return xy, classes, z
 
 
-def grain_tint(out: Path):
+def grain_tint(out: Path) -> np.ndarray:
     """The reference cells (n, 3, 2) and their colours: grains tinted by mineral, shaded per grain."""
     import h5py
     import matplotlib
@@ -145,7 +157,7 @@ def grain_tint(out: Path):
     return xy, np.clip(tint * shade[grain, None], 0, 1)
 
 
-def draw_crack_map(ax, out: Path, frame: int = -1, legend: bool = True) -> None:
+def draw_crack_map(ax: Axes, out: Path, frame: int = -1, legend: bool = True) -> None:
     """Cracks of a frame over the grains, by kind, like the study's Figs. 6-8."""
     from matplotlib.collections import LineCollection, PolyCollection
 
@@ -163,7 +175,7 @@ def draw_crack_map(ax, out: Path, frame: int = -1, legend: bool = True) -> None:
     ax.set_title(f"cracks at t = {frame_times(out)[frame] * 1e6:.2f} us")
 
 
-def draw_zone_map(ax, out: Path, frame: int = -1) -> dict:
+def draw_zone_map(ax: Axes, out: Path, frame: int = -1) -> dict:
     """Broken edges of a frame by zone class (crushed, radial, circumferential, ...) as
     summary.json counts them, the crushed radius dashed; returns the zone figures."""
     import matplotlib.pyplot as plt
@@ -184,12 +196,13 @@ def draw_zone_map(ax, out: Path, frame: int = -1) -> dict:
     ax.autoscale()
     ax.set_aspect("equal")
     ax.legend(loc="upper right", fontsize=8)
-    ax.set_title(f"zones at t = {frame_times(out)[frame] * 1e6:.2f} us: crushed r = {z['crushed_radius_m'] * 1e3:.2f} mm, "
+    ax.set_title(f"zones at t = {frame_times(out)[frame] * 1e6:.2f} us: "
+                 f"crushed r = {z['crushed_radius_m'] * 1e3:.2f} mm, "
                  f"{z['radial_cracks']} radial, {z['circumferential_cracks']} circumferential", fontsize=9)
     return z
 
 
-def plot_run(out: Path, times=(3.4e-6, 7.3e-6), vmax: float = 200e6) -> list[Path]:
+def plot_run(out: Path, times: Sequence[float] = (3.4e-6, 7.3e-6), vmax: float = 200e6) -> list[Path]:
     """PNG figures of a finished run into OUT: crack-map.png (cracks over the grains, by
     kind, at the last frame), zone-map.png (the broken edges by zone class, docs/theory.md),
     von-mises.png (the frames nearest ``times``, 0..vmax),
@@ -256,7 +269,7 @@ def plot_run(out: Path, times=(3.4e-6, 7.3e-6), vmax: float = 200e6) -> list[Pat
 
 
 # ------------------------------------------------------------------ a sweep (pfdem plot OUT)
-def scene_value(path: Path, key: str):
+def scene_value(path: Path, key: str) -> object:
     """The value of a dotted scene key (list entries by index) in a resolved scene.toml."""
     import tomllib
 
@@ -302,7 +315,8 @@ def plot_sweep(out: Path) -> list[Path]:
         groups = {r["case"]: [r] for r in rows}
         xs = list(groups)
         labels, positions = xs, list(range(len(xs)))
-    for ax, cols, ylabel in ((axes[0], figures[:1], "intergranular fraction"), (axes[1], figures[1:], "crack length (m)")):
+    for ax, cols, ylabel in ((axes[0], figures[:1], "intergranular fraction"), (axes[1], figures[1:],
+                                                                                "crack length (m)")):
         for col in cols:
             vals = [[float(r[col]) for r in groups[x]] for x in xs]
             mean = np.array([np.mean(v) for v in vals])

@@ -2,9 +2,15 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
 
 from pfdem.mesh import BOREHOLE, GRAIN_BOUNDARY, INTRAGRANULAR, OUTER, Mesh
 from pfdem.mesh.topology import angles
+
+if TYPE_CHECKING:
+    from mpi4py import MPI
+
+    from pfdem.partition import Partition
 
 
 def mesh_statistics(mesh: Mesh) -> list[str]:
@@ -20,7 +26,7 @@ def mesh_statistics(mesh: Mesh) -> list[str]:
     ]
 
 
-def partition_statistics(part, comm) -> list[str]:
+def partition_statistics(part: Partition, comm: MPI.Comm) -> list[str]:
     """Per-rank owned and ghost cells and the edge cut (collective)."""
     owned = int(part.owned.sum())
     ghost = int((~part.owned).sum())

@@ -37,10 +37,14 @@ import time
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from pfdem import launch
 from pfdem.errors import SceneError
 from pfdem.scene.toml import value as toml_value
+
+if TYPE_CHECKING:
+    from collections.abc import Callable
 
 SWEEP_KEYS = ("base", "ranks", "parallel", "set", "grid", "cases")
 
@@ -77,7 +81,8 @@ def read_sweep(source: str, extra: list[str] = ()) -> Sweep:
     elif source in sweep_presets():
         text, base_dir = (resources.files("pfdem.scene") / "presets" / "sweeps" / f"{source}.toml").read_text(), None
     else:
-        raise SceneError(f"sweep '{source}' is neither a file nor a sweep preset (presets: {', '.join(sweep_presets())})")
+        raise SceneError(f"sweep '{source}' is neither a file nor a sweep preset "
+                         f"(presets: {', '.join(sweep_presets())})")
     try:
         raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -150,7 +155,7 @@ def complete(folder: Path) -> bool:
     return (folder / "summary.json").is_file()
 
 
-def run_sweep(sweep: Sweep, out: Path, say=print) -> dict:
+def run_sweep(sweep: Sweep, out: Path, say: Callable[..., None] = print) -> dict:
     """Run every case not yet complete, ``parallel`` at a time; return {case: status}."""
     out.mkdir(parents=True, exist_ok=True)
     status = {}
@@ -172,7 +177,7 @@ def run_sweep(sweep: Sweep, out: Path, say=print) -> dict:
                 (folder / "failed.txt").unlink(missing_ok=True)
                 log = open(folder / "run.log", "w")
                 proc = subprocess.Popen(command(sweep, case, folder), stdout=log, stderr=subprocess.STDOUT,
-                                        start_new_session=True)
+                                        start_new_session=True, env=launch.clean_environment())
                 running[case.name] = (proc, log, time.perf_counter())
                 say(f"  {case.name}: started ({' '.join([case.scene, *settings(sweep, case)])})")
             time.sleep(0.1)
@@ -201,9 +206,9 @@ def run_sweep(sweep: Sweep, out: Path, say=print) -> dict:
     return status
 
 
-def stop(running: dict, say, grace: float = 5.0) -> None:
+def stop(running: dict, say: Callable[..., None], grace: float = 5.0) -> None:
     """End the running cases' process groups: SIGTERM, then SIGKILL after ``grace`` seconds."""
-    for name, (proc, log, _) in running.items():
+    for proc, _, _ in running.values():
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGTERM)
     deadline = time.perf_counter() + grace
@@ -217,7 +222,7 @@ def stop(running: dict, say, grace: float = 5.0) -> None:
         say(f"  {name}: stopped (it reruns when the sweep resumes)")
 
 
-def flatten(data, prefix=""):
+def flatten(data: dict, prefix: str = "") -> dict:
     """{"a": {"b": 1}} -> {"a.b": 1}."""
     flat = {}
     for key, val in data.items():

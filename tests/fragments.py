@@ -9,9 +9,9 @@ from mpi4py import MPI
 
 from pfdem.mesh import Mesh
 from pfdem.mesh.topology import classify_edges, edges_of
+from pfdem.output import file_monitors
 from pfdem.partition import distribute
 from pfdem.scene import load_scene
-from pfdem.output import file_monitors
 from pfdem.solver.monitors import Probe
 from pfdem.solver.stepper import Simulation
 

@@ -6,7 +6,6 @@ import json
 import h5py
 import numpy as np
 import pytest
-
 from conftest import run_pfdem
 
 INTRINSIC = ["--set", "t_end=1.5e-6", "--set", "output.every=0.5e-6", "--set", "geometry.h_outer=1.2e-3"]

@@ -39,7 +39,8 @@ def test_bench_speed_splits_the_loop_by_phase_against_the_roofline(tmp_path):
     assert r.returncode == 0, r.stderr
     (row,) = rows(tmp_path / "speed_summary.csv")
     phases = {k: float(v) for k, v in row.items() if k.endswith("_s") and k[:-2] in
-              ("bulk", "cohesive", "search", "contact", "load", "exchange", "active", "drift", "kick", "output", "other")}
+              ("bulk", "cohesive", "search", "contact", "load", "exchange", "active", "drift", "kick", "output",
+               "other")}
     assert len(phases) == 11 and phases["bulk_s"] > 0 and phases["cohesive_s"] > 0
     assert sum(phases.values()) <= float(row["stepping_s"]) * 1.01
     # The active set skipped part of the first microsecond, and the computed rate says so.

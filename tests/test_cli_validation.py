@@ -1,7 +1,6 @@
 """Every bad input reaches the user as one line naming the key, exit status 2, nothing written."""
 
 import pytest
-
 from conftest import run_pfdem
 
 BAD = [

@@ -115,7 +115,8 @@ def test_block_sliding_on_a_base_stops_at_the_coulomb_distance(tmp_path, mu):
     assert abs((slid - base_moved) - expected) < 0.02 * expected
     assert abs(sim.v[top_nodes, 0].mean()) < 0.02 * v0  # and it has stopped
     friction = last[-1].contact  # the friction work
-    assert friction > 0 and abs(friction - 0.5 * m.mass[top_nodes].sum() * v0**2) < 0.05 * 0.5 * m.mass[top_nodes].sum() * v0**2
+    launched = 0.5 * m.mass[top_nodes].sum() * v0**2  # the block's kinetic energy
+    assert friction > 0 and abs(friction - launched) < 0.05 * launched
 
 
 def test_spinning_fragment_keeps_no_spurious_stress_energy_or_angular_momentum(tmp_path):
@@ -167,7 +168,8 @@ def test_broken_edge_in_compression_carries_the_normal_force_through_contact(tmp
         m = state.sim.model
         x = m.X + state.u
         lhs = side(m.node_places(np.arange(m.nnodes))[1])[:, 0] < 0
-        record.append((state.t, x[lhs, 0].max() - x[~lhs, 0].min(), state.v[lhs, 0].mean(), state.sim.contact.potential))
+        record.append((state.t, x[lhs, 0].max() - x[~lhs, 0].min(), state.v[lhs, 0].mean(),
+                       state.sim.contact.potential))
 
     scene = block_scene((0.5e-3, 0.5e-3), 4 * v / g, weak)
     sim = simulate(mesh, scene, tmp_path, initial_velocity=lambda X, C: side(C) * [v, 0.0],

@@ -5,9 +5,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import run_pfdem
 
 from pfdem.bench.axisymmetric import radial_velocity
-from conftest import run_pfdem
 from pfdem.laws.loads import TableLoad
 from pfdem.scene import load_scene
 

@@ -51,7 +51,7 @@ def test_the_wave_precursor_underflows_to_zero_and_the_outputs_keep_every_bit(tm
         out.mkdir()
         sim = Simulation(scene, distribute(build_mesh(scene), MPI.COMM_WORLD, overlap=scene.contact.ghost_layers),
                          MPI.COMM_WORLD)
-        run(sim, out, probe=lambda state: seen.append(subnormals(state.u) + subnormals(state.v)))
+        run(sim, out, probe=lambda state, seen=seen: seen.append(subnormals(state.u) + subnormals(state.v)))
         assert sim.flush_applied == flush
         runs[flush] = (out, sim, max(seen))
     (a, on, worst_on), (b, off, worst_off) = runs[True], runs[False]

@@ -7,8 +7,17 @@ import pytest
 from mpi4py import MPI
 
 from pfdem import fracture
-from tests.cracks import (ARC, CRUSHED, INNER, MICROCRACK_EDGES, OUTER, RADIAL_CRACKS, ZIGZAG, arc_length,
-                          synthetic_cracks)
+from tests.cracks import (
+    ARC,
+    CRUSHED,
+    INNER,
+    MICROCRACK_EDGES,
+    OUTER,
+    RADIAL_CRACKS,
+    ZIGZAG,
+    arc_length,
+    synthetic_cracks,
+)
 
 SELF = MPI.COMM_SELF
 

@@ -9,11 +9,11 @@ step, kernels.drift), every history row, frame and damage value must come out th
 import h5py
 import numpy as np
 import pytest
-from tests.fragments import twin_runs
 
 from pfdem.mesh import build_mesh
 from pfdem.scene import load_scene
 from pfdem.solver.stepper import Simulation
+from tests.fragments import twin_runs
 
 COARSE = ["t_end=2e-6", "geometry.h_outer=1.2e-3", "output.every=0.5e-6"]
 

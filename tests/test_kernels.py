@@ -7,8 +7,15 @@ import pytest
 from numba import njit
 
 from pfdem.laws import cohesive as law
-from pfdem.laws.elasticity import (corotational_strain, cst_gradients, cst_internal_forces, cst_strain, lame,
-                                   plane_strain_stress, strain_energy)
+from pfdem.laws.elasticity import (
+    corotational_strain,
+    cst_gradients,
+    cst_internal_forces,
+    cst_strain,
+    lame,
+    plane_strain_stress,
+    strain_energy,
+)
 from pfdem.solver.edges import cohesive_slots
 from pfdem.solver.kernels import arrays, bulk, cohesive, integrate
 
@@ -95,7 +102,7 @@ def test_spinning_triangle_keeps_zero_stress_energy_and_angular_momentum():
         a = force(u) / m[:, None]
         v_now = v_half + 0.5 * dt * a
         v_half += dt * a
-        e, l, U = energy_and_momentum(u, v_now)
+        e, momentum, U = energy_and_momentum(u, v_now)
         worst_u = max(worst_u, U)
     # After 20 turns the only stress is the centrifugal one, strain ~ rho omega^2 L^2 / E
     # (a small-strain CST would instead reach strains of order one): its energy stays below
@@ -103,7 +110,7 @@ def test_spinning_triangle_keeps_zero_stress_energy_and_angular_momentum():
     centrifugal = rho * omega**2 * (1e-3) ** 2 / (lam[0] + 2 * mu[0])
     assert worst_u < 10 * centrifugal * e0
     assert abs(e - e0) < 1e-5 * e0  # central differences: O((omega dt)^2) = 1.6e-5 oscillation, no drift
-    assert abs(l - l0) < 1e-9 * abs(l0)
+    assert abs(momentum - l0) < 1e-9 * abs(l0)
 
 
 def edge_pass(u, node_a, node_b, n, t, length, current_frame, kn, ks, tn0, ts0, g, damage, dn, ds, mode):
@@ -174,7 +181,8 @@ def test_cohesive_kernel_equals_the_law_and_counts_dissipation():
     assert np.allclose(dn, dn_ref) and np.allclose(ds, ds_ref) and np.array_equal(damage, d_ref)
     assert (damage > 0).any() and (damage < 1).any()
     force = (w * tn).reshape(-1, 2)[..., None] * n[:, None] + (w * ts).reshape(-1, 2)[..., None] * t[:, None]
-    assert np.allclose(f[node_a.ravel()], force.reshape(-1, 2)) and np.allclose(f[node_b.ravel()], -force.reshape(-1, 2))
+    assert np.allclose(f[node_a.ravel()], force.reshape(-1, 2)) and np.allclose(f[node_b.ravel()], -force.reshape(-1,
+                                                                                                                  2))
     psi0 = 0.5 * law.undamaged_energy(dn_ref, ds_ref, k, k)  # mean of the zero start and the end
     assert np.isclose(dissipated, np.sum(w * psi0 * d_ref))
 

@@ -56,7 +56,10 @@ K, TN, TS, G = 1e15, 30e6, 60e6, 50.0
 def drive(dn_path, ds_path, kn=K, ks=K, gI=G, gII=G):
     """Apply a separation history point by point; return tractions, damage and the work done."""
     d = np.zeros(1)
-    arr = lambda x: np.atleast_1d(np.asarray(x, float))
+
+    def arr(x):
+        return np.atleast_1d(np.asarray(x, float))
+
     work, t_old, d_old = 0.0, (0.0, 0.0), (0.0, 0.0)
     dissipated = 0.0
     out = []
@@ -146,7 +149,8 @@ def test_jwl_constant_volume_explosion_pressure_of_petn():
 
 def test_isentrope_against_an_independent_integration():
     iso = isentrope(E0=7.38e9, **PETN)
-    sol = solve_ivp(lambda v, e: -jwl_pressure(v, e, **PETN), (1.0, 50.0), [7.38e9], rtol=1e-11, atol=1.0, dense_output=True)
+    sol = solve_ivp(lambda v, e: -jwl_pressure(v, e, **PETN), (1.0, 50.0), [7.38e9], rtol=1e-11, atol=1.0,
+                    dense_output=True)
     for v in (1.5, 3.0, 10.0, 40.0):
         assert iso.pressure(v) == pytest.approx(jwl_pressure(v, sol.sol(v)[0], **PETN), rel=1e-7)
     v = np.geomspace(1, 1e3, 200)
@@ -273,7 +277,7 @@ def test_the_separating_gap_is_a_lower_bound_on_the_distance_between_the_triangl
     rng = np.random.default_rng(5)
     a, b = np.arange(3), np.arange(3, 6)
     apart = 0
-    for k in range(400):
+    for _ in range(400):
         x = rng.random((6, 2))
         x[3:] += rng.normal(scale=0.5, size=2)  # some pairs far apart, some overlapping
         for tri in (x[:3], x[3:]):

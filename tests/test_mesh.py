@@ -68,7 +68,8 @@ def test_homogeneous_mesh_has_no_grain_boundaries():
 
 
 def test_rectangle_with_borehole():
-    s = load_scene("paper-baseline", ["geometry.shape='rectangle'", "geometry.size=[20e-3, 16e-3]", "geometry.h_outer=1.5e-3"])
+    s = load_scene("paper-baseline", ["geometry.shape='rectangle'", "geometry.size=[20e-3, 16e-3]",
+                                      "geometry.h_outer=1.5e-3"])
     m = build_mesh(s)
     assert m.cell_areas().sum() == pytest.approx(20e-3 * 16e-3 - np.pi * 1.6125e-3**2, rel=2e-3)
     outer = m.points[np.unique(m.edges[m.edge_kind == OUTER])]

@@ -5,7 +5,6 @@ import re
 import meshio
 import numpy as np
 import pytest
-
 from conftest import run_pfdem
 
 

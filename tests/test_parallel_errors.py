@@ -5,12 +5,12 @@ prints its message (or, for a bug, the traceback) and MPI_Abort ends the run wit
 error's exit status. An error every rank raises at once (a bad scene) is printed once.
 """
 
+import os
 import subprocess
 import sys
 import textwrap
 
 import pytest
-
 from conftest import run_pfdem
 
 #: ``pfdem mesh`` on 2 ranks, with rank 1 alone raising ``ERROR`` where the ranks gather the
@@ -37,7 +37,7 @@ def run_failing(tmp_path, error: str) -> subprocess.CompletedProcess:
     script = tmp_path / "fails.py"
     script.write_text(ONE_RANK_FAILS.replace("ERROR", error))
     return subprocess.run(["mpirun", "-n", "2", sys.executable, str(script), str(tmp_path / "out")],
-                          capture_output=True, text=True, timeout=120)
+                          capture_output=True, text=True, timeout=120, env=os.environ.copy())
 
 
 @pytest.mark.parametrize("error, status", [('PfdemError("the disk of rank 1 is full")', 1),

@@ -10,10 +10,9 @@ import os
 
 import h5py
 import numpy as np
+from conftest import run_pfdem
 from hypothesis import HealthCheck, Phase, given, settings
 from hypothesis import strategies as st
-
-from conftest import run_pfdem
 
 #: The balance a finished run must keep, once its external work is 1 % of its peak.
 BALANCE_BOUND = 0.05

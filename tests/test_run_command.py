@@ -6,7 +6,6 @@ import h5py
 import meshio
 import numpy as np
 import pytest
-
 from conftest import run_pfdem
 
 SHORT = ["--set", "t_end=1.5e-6", "--set", "output.every=0.5e-6", "--set", "geometry.h_outer=1.2e-3"]
@@ -54,7 +53,8 @@ def test_fields_open_as_a_time_series_with_both_grids(runs):
         points, cells = reader.read_points_cells()
         times = [reader.read_data(k)[0] for k in range(reader.num_steps)]
         _, point_data, cell_data = reader.read_data(reader.num_steps - 1)
-    assert times == pytest.approx([0, 0.5e-6, 1.0e-6, 1.5e-6], abs=2e-9)  # frames fall on the first step at or after each time
+    assert times == pytest.approx([0, 0.5e-6, 1.0e-6, 1.5e-6],
+                                  abs=2e-9)  # frames fall on the first step at or after each time
     assert point_data["displacement"].shape == (len(points), 2)
     text = (d / "fields.xdmf").read_text()
     assert 'Grid Name="cohesive"' in text and 'Name="damage"' in text and 'Name="von_mises"' in text

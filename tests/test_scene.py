@@ -11,13 +11,15 @@ from pfdem.scene import load_scene, preset_names, scene_to_toml, warnings
 def test_defaults_are_the_paper_baseline():
     s = load_scene("paper-baseline")
     assert s.t_end == 32e-6 and s.geometry.inner_radius == 1.6125e-3 and s.geometry.outer_radius == 10e-3
-    assert [(m.name, m.area_fraction, m.grain_size) for m in s.minerals] == [("feldspar", 0.65, 4e-3), ("quartz", 0.35, 5e-3)]
+    assert [(m.name, m.area_fraction, m.grain_size) for m in s.minerals] == [("feldspar", 0.65, 4e-3), ("quartz", 0.35,
+                                                                                                        5e-3)]
     assert s.interfaces.grain_boundary.tensile_strength == 30e6 and s.explosive.A == 5.86e11
 
 
 def test_grain_boundary_inherits_intragranular_values(tmp_path):
     f = tmp_path / "s.toml"
-    f.write_text("[interfaces.intragranular]\ntensile_strength = 12e6\n[interfaces.grain_boundary]\nshear_strength = 7e6\n")
+    f.write_text("[interfaces.intragranular]\ntensile_strength = 12e6\n"
+                 "[interfaces.grain_boundary]\nshear_strength = 7e6\n")
     s = load_scene(str(f))
     assert s.interfaces.grain_boundary.tensile_strength == 12e6
     assert s.interfaces.grain_boundary.shear_strength == 7e6
@@ -25,7 +27,8 @@ def test_grain_boundary_inherits_intragranular_values(tmp_path):
 
 
 def test_set_overrides_nested_and_listed_keys():
-    s = load_scene("paper-baseline", ["interfaces.grain_boundary.tensile_strength=25e6", "minerals.1.density=2700", "name='x'"])
+    s = load_scene("paper-baseline", ["interfaces.grain_boundary.tensile_strength=25e6", "minerals.1.density=2700",
+                                      "name='x'"])
     assert s.interfaces.grain_boundary.tensile_strength == 25e6
     assert s.minerals[1].density == 2700 and s.minerals[0].density == 2570
     assert s.name == "x"

@@ -4,8 +4,8 @@ import csv
 import json
 
 import pytest
-
 from conftest import run_pfdem
+
 from pfdem.errors import SceneError
 from pfdem.scene import load_scene
 from pfdem.sweep import read_sweep
@@ -30,8 +30,10 @@ def test_presets_of_the_study_load_and_validate():
     for name in ("paper-homogeneous", "paper-baseline", "paper-gb-25", "paper-gb-20"):
         load_scene(name)
     gb25, gb20 = load_scene("paper-gb-25"), load_scene("paper-gb-20")
-    assert (gb25.interfaces.grain_boundary.tensile_strength, gb25.interfaces.grain_boundary.shear_strength) == (25e6, 55e6)
-    assert (gb20.interfaces.grain_boundary.tensile_strength, gb20.interfaces.grain_boundary.shear_strength) == (20e6, 40e6)
+    assert (gb25.interfaces.grain_boundary.tensile_strength, gb25.interfaces.grain_boundary.shear_strength) == (25e6,
+                                                                                                                55e6)
+    assert (gb20.interfaces.grain_boundary.tensile_strength, gb20.interfaces.grain_boundary.shear_strength) == (20e6,
+                                                                                                                40e6)
     assert gb20.interfaces.intragranular.tensile_strength == 30e6
     granite = load_scene("granite-realistic")  # G_I = K_Ic^2 (1 - nu^2) / E with K_Ic = 1.5 MPa m^0.5
     feldspar = granite.minerals[0]
@@ -41,8 +43,8 @@ def test_presets_of_the_study_load_and_validate():
     assert [c.scene for c in sweep.cases] == ["paper-homogeneous", "paper-baseline", "paper-gb-25", "paper-gb-20"]
     assert sweep.ranks == 2
     seeds = read_sweep("granite-gb-seeds")  # three strengths on three microstructures
-    assert sorted((c.overrides["interfaces.grain_boundary.tensile_strength"], c.overrides["seed"]) for c in seeds.cases) == \
-        sorted((t, s) for t in (30e6, 25e6, 20e6) for s in (1, 2, 3))
+    pairs = [(c.overrides["interfaces.grain_boundary.tensile_strength"], c.overrides["seed"]) for c in seeds.cases]
+    assert sorted(pairs) == sorted((t, s) for t in (30e6, 25e6, 20e6) for s in (1, 2, 3))
     load = read_sweep("granite-load-sweep")
     assert sorted({c.overrides["explosive.initial_pressure"] for c in load.cases}) == [0.1e9, 0.15e9, 0.3e9]
 

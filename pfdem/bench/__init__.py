@@ -6,11 +6,15 @@ from __future__ import annotations
 import argparse
 import csv
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from pfdem.sweep import atomic_csv
 
+if TYPE_CHECKING:
+    from collections.abc import Callable, Sequence
 
-def write_table(path: Path, rows: list[dict], columns=None) -> None:
+
+def write_table(path: Path, rows: list[dict], columns: Sequence | None = None) -> None:
     """rows (dicts) as a CSV table at path, written whole and then moved into place; the columns
     default to every key, in the order first seen."""
     atomic_csv(path, list(columns or dict.fromkeys(k for r in rows for k in r)), rows)
@@ -24,7 +28,7 @@ def read_table(path: Path) -> list[dict]:
         return list(csv.DictReader(f))
 
 
-def table(doc: str, option: str, default: str, parse, run_once, columns) -> None:
+def table(doc: str, option: str, default: str, parse: Callable, run_once: Callable, columns: Sequence | None) -> None:
     """The benchmarks' shared command line: one row per value of ``--OPTION`` and of ``--ranks``.
 
     ``columns``: (header, key, format) triples over the dict that ``run_once(value, ranks)`` returns.

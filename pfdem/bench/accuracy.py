@@ -30,10 +30,10 @@ plots ring-convergence.png, work-precision.png, penalty.png and fracture-spread.
 
 from __future__ import annotations
 
-import json
 import math
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -41,6 +41,9 @@ from pfdem import launch
 from pfdem.bench import write_table
 from pfdem.bench.axisymmetric import radial_wave
 from pfdem.mesh.topology import point_in_triangles
+
+if TYPE_CHECKING:
+    from collections.abc import Callable, Sequence
 
 T_END = 3e-6
 HISTORY = 0.02e-6
@@ -72,7 +75,8 @@ def pulse_ring(h: float, pulse: Path, t_end: float = T_END) -> list[str]:
 
 def ring_settings(h: float, pulse: Path) -> list[str]:
     """pulse_ring with the benchmark's gauges, frames and history rows."""
-    gauges = ", ".join(f"{{name='{n}', position=[{r * math.cos(math.radians(a))!r}, {r * math.sin(math.radians(a))!r}]}}"
+    gauges = ", ".join(f"{{name='{n}', position=[{r * math.cos(math.radians(a))!r}, "
+                       f"{r * math.sin(math.radians(a))!r}]}}"
                        for n, r, a in GAUGES)
     return pulse_ring(h, pulse) + [f"output.every={FRAMES}", "output.fields=['displacement', 'velocity', 'stress']",
                                    f"output.history_every={HISTORY}", f"gauges=[{gauges}]"]
@@ -84,7 +88,8 @@ def never_breaking(factor: float) -> list[str]:
     start (docs/accuracy.md measures that cost separately)."""
     sets = [f"interfaces.stiffness_factor={factor}", "contact.model='none'"]
     for kind in ("intragranular", "grain_boundary"):
-        sets += [f"interfaces.{kind}.{k}=1e10" for k in ("tensile_strength", "shear_strength", "mode_I_energy", "mode_II_energy")]
+        sets += [f"interfaces.{kind}.{k}=1e10" for k in ("tensile_strength", "shear_strength", "mode_I_energy",
+                                                         "mode_II_energy")]
     return sets
 
 
@@ -93,7 +98,7 @@ def pfdem_run(scene: str, out: Path, sets: list[str]) -> dict:
     return launch.summary_of(scene, out, sets, who="pfdem bench accuracy")
 
 
-def reference(pulse: Path, radii: int = 400):
+def reference(pulse: Path, radii: int = 400) -> tuple:
     """The 1D axisymmetric reference on a grid of radii for the homogeneous ring's material:
     (times, r grid, v_r[t, r], sigma_rr[t, r])."""
     from pfdem.laws.loads import TableLoad
@@ -108,7 +113,7 @@ def reference(pulse: Path, radii: int = 400):
     return t, grid, v, srr
 
 
-def gauge_cell_radius(out: Path, position) -> float:
+def gauge_cell_radius(out: Path, position: Sequence[float]) -> float:
     """Distance from the centre of the centroid of the cell a gauge reads its stress from (the
     containing cell with the smallest serial id, as the solver picks it), from fields.h5."""
     import h5py
@@ -121,12 +126,15 @@ def gauge_cell_radius(out: Path, position) -> float:
     return float(np.hypot(*xy[k].mean(0)))
 
 
-def gauge_errors(out: Path, ref) -> list[tuple[str, str, float]]:
+def gauge_errors(out: Path, ref: tuple) -> list[tuple[str, str, float]]:
     """Relative L2 errors at every gauge: (gauge, metric, value). v_r is interpolated at the gauge;
     sigma_rr is constant over the gauge's cell (CST), so it is judged against the reference at the
     cell's centroid radius: the error of the solution, not of where in its cell the gauge sits."""
     t_ref, grid, v_grid, s_grid = ref
-    at = lambda field, r: np.array([np.interp(r, grid, row) for row in field])
+
+    def at(field, r):  # the reference's history at radius r
+        return np.array([np.interp(r, grid, row) for row in field])
+
     g = np.genfromtxt(out / "gauges.csv", delimiter=",", names=True, dtype=None, encoding=None)
     rows = []
     for name, r, angle in GAUGES:
@@ -141,7 +149,7 @@ def gauge_errors(out: Path, ref) -> list[tuple[str, str, float]]:
     return rows
 
 
-def field_errors(out: Path, ref) -> list[tuple[str, str, float]]:
+def field_errors(out: Path, ref: tuple) -> list[tuple[str, str, float]]:
     """Relative L2 errors over the whole ring and every frame: sigma_rr per cell (area weighted,
     against the reference at the cell's centroid radius) and v_r per node. Unlike one gauge
     cell, this does not depend on how well one particular cell samples the field."""
@@ -150,7 +158,10 @@ def field_errors(out: Path, ref) -> list[tuple[str, str, float]]:
     from pfdem.plot import frame_times
 
     t_ref, grid, v_grid, s_grid = ref
-    at = lambda field, t, r: np.interp(r, grid, np.array([np.interp(t, t_ref, field[:, k]) for k in range(len(grid))]))
+
+    def at(field, t, r):  # the reference at time t and radii r
+        return np.interp(r, grid, np.array([np.interp(t, t_ref, field[:, k]) for k in range(len(grid))]))
+
     with h5py.File(out / "fields.h5", "r") as f:
         xy = f["bulk/geometry"][:].reshape(-1, 3, 2)
         frames = [f[f"frames/{name}"] for name in sorted(f["frames"])]
@@ -184,7 +195,7 @@ def cost(summary: dict) -> dict:
             "dt_s": summary["dt"]}
 
 
-def ring_family(work: Path, pulse: Path, ref, sizes, say) -> list[dict]:
+def ring_family(work: Path, pulse: Path, ref: tuple, sizes: Sequence[float], say: Callable[..., None]) -> list[dict]:
     rows = []
     for h in sizes:
         out = work / f"ring-h{h * 1e3:g}mm"
@@ -193,11 +204,13 @@ def ring_family(work: Path, pulse: Path, ref, sizes, say) -> list[dict]:
             rows.append(dict(family="ring", case=out.name, h_m=h, stiffness_factor="", seed="", gauge=gauge,
                              metric=metric, value=value, **cost(s)))
         say(f"  ring h = {h * 1e3:g} mm: {s['cells']} cells, {s['steps']} steps, {s['stepping_time_s']:.2f} s, "
-            f"v_r error at 5 mm {next(r['value'] for r in rows[::-1] if r['gauge'] == 'r5' and r['metric'] == 'v_r'):.4f}")
+            f"v_r error at 5 mm "
+            f"{next(r['value'] for r in rows[::-1] if r['gauge'] == 'r5' and r['metric'] == 'v_r'):.4f}")
     return rows
 
 
-def penalty_family(work: Path, pulse: Path, ref, factors, say, h: float = 0.5e-3) -> list[dict]:
+def penalty_family(work: Path, pulse: Path, ref: tuple, factors: Sequence[float], say: Callable[..., None],
+                   h: float = 0.5e-3) -> list[dict]:
     rows = []
     for factor in factors:
         out = work / f"penalty-{factor:g}"
@@ -211,7 +224,8 @@ def penalty_family(work: Path, pulse: Path, ref, factors, say, h: float = 0.5e-3
     return rows
 
 
-def fracture_family(work: Path, seeds, say, meshes=FRACTURE_MESHES) -> list[dict]:
+def fracture_family(work: Path, seeds: Sequence[int], say: Callable[..., None],
+                    meshes: bool = FRACTURE_MESHES) -> list[dict]:
     rows = []
     for h_in, h_out in meshes:
         for seed in seeds:
@@ -283,8 +297,10 @@ def plots(out: Path, rows: list[dict], orders: list[dict]) -> list[Path]:
         for ax, metric in zip(axes, ("v_r", "sigma_rr")):
             for gauge in [g for g, *_ in GAUGES] + ["field"]:
                 sel = [r for r in ring if r["gauge"] == gauge and r["metric"] == metric]
-                order = next((o["order"] for o in orders if o["gauge"] == gauge and o["metric"] == metric), float("nan"))
-                ax.loglog([r["h_m"] * 1e3 for r in sel], [r["value"] for r in sel], "o-", label=f"{gauge} (order {order:.2f})")
+                order = next((o["order"] for o in orders if o["gauge"] == gauge and o["metric"] == metric),
+                             float("nan"))
+                ax.loglog([r["h_m"] * 1e3 for r in sel], [r["value"] for r in sel], "o-",
+                          label=f"{gauge} (order {order:.2f})")
             hs = np.array(sorted({r["h_m"] for r in ring}))
             e0 = min(r["value"] for r in ring if r["metric"] == metric and r["h_m"] == hs[-1])
             ax.loglog(hs * 1e3, e0 * (hs / hs[0]) ** 2, "k:", label="slope 2")
@@ -298,7 +314,8 @@ def plots(out: Path, rows: list[dict], orders: list[dict]) -> list[Path]:
         sel = [r for r in rows if r["family"] == family and r["gauge"] == "r5" and r["metric"] == "v_r"]
         if sel:
             ax.loglog([r["stepping_time_s"] for r in sel], [r["value"] for r in sel], marker,
-                      label="elastic ring, h = 1 ... 0.125 mm" if family == "ring" else "never-breaking cohesive edges, factor 1 ... 1000")
+                      label=("elastic ring, h = 1 ... 0.125 mm" if family == "ring"
+                             else "never-breaking cohesive edges, factor 1 ... 1000"))
             for r in sel:
                 ax.annotate(f"{r['h_m'] * 1e3:g} mm" if family == "ring" else f"{r['stiffness_factor']:g}",
                             (r["stepping_time_s"], r["value"]), fontsize=7, textcoords="offset points", xytext=(4, 4))
@@ -310,7 +327,8 @@ def plots(out: Path, rows: list[dict], orders: list[dict]) -> list[Path]:
     pen = [r for r in rows if r["family"] == "penalty"]
     if pen:
         fig, (a, b) = plt.subplots(1, 2, figsize=(12, 4.6), dpi=110)
-        cont = {(r["gauge"], r["metric"]): r["value"] for r in rows if r["family"] == "ring" and r["h_m"] == pen[0]["h_m"]}
+        cont = {(r["gauge"],
+                 r["metric"]): r["value"] for r in rows if r["family"] == "ring" and r["h_m"] == pen[0]["h_m"]}
         for gauge in ("r3", "r5", "r7"):
             sel = [r for r in pen if r["gauge"] == gauge and r["metric"] == "v_r"]
             a.loglog([r["stiffness_factor"] for r in sel], [r["value"] for r in sel], "o-", label=f"{gauge}")
@@ -341,7 +359,8 @@ def plots(out: Path, rows: list[dict], orders: list[dict]) -> list[Path]:
     return written
 
 
-def run(out: Path, families, sizes=SIZES, factors=FACTORS, seeds=SEEDS, say=print) -> list[dict]:
+def run(out: Path, families: Sequence[str], sizes: Sequence[float] = SIZES, factors: Sequence[float] = FACTORS,
+        seeds: Sequence[int] = SEEDS, say: Callable[..., None] = print) -> list[dict]:
     """Run the chosen families into OUT; write the tables and plots; return the rows."""
     out.mkdir(parents=True, exist_ok=True)
     work = out / "runs"

@@ -9,16 +9,24 @@ converged far below the 2D errors it judges.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
+if TYPE_CHECKING:
+    from collections.abc import Callable, Sequence
 
-def radial_velocity(a, R, E, nu, rho, pressure, t_end, radii, every, elements=3000, cfl=0.5):
+
+def radial_velocity(a: float, R: float, E: float, nu: float, rho: float, pressure: Callable[[float], float],
+                    t_end: float, radii: Sequence[float], every: float, elements: int = 3000,
+                    cfl: float = 0.5) -> tuple[np.ndarray, np.ndarray]:
     """Radial velocity at ``radii`` sampled every ``every`` s from 0 to t_end: (times, v[len(times), len(radii)])."""
     t, v, _ = radial_wave(a, R, E, nu, rho, pressure, t_end, radii, every, elements, cfl)
     return t, v
 
 
-def radial_wave(a, R, E, nu, rho, pressure, t_end, radii, every, elements=3000, cfl=0.5):
+def radial_wave(a: float, R: float, E: float, nu: float, rho: float, pressure: Callable[[float], float], t_end: float,
+                radii: Sequence[float], every: float, elements: int = 3000, cfl: float = 0.5) -> tuple:
     """Radial velocity and radial stress at ``radii`` every ``every`` s from 0 to t_end:
     (times, v_r[len(times), len(radii)], s_rr[len(times), len(radii)]); s_rr is interpolated
     between element midpoints (constant strain per element)."""

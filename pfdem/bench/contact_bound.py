@@ -38,7 +38,8 @@ sys.exit(main(sys.argv[2:]))
 
 def run_scaled(scale: float, t_end: float) -> dict:
     with tempfile.TemporaryDirectory() as out:
-        r = launch.run("paper-baseline", Path(out), ["solver.time_step='adaptive'", f"t_end={t_end!r}", "output.every=0"],
+        sets = ["solver.time_step='adaptive'", f"t_end={t_end!r}", "output.every=0"]
+        r = launch.run("paper-baseline", Path(out), sets,
                        launcher=(sys.executable, "-c", CHILD, repr(scale)))
         row = {"scale": scale, "exit": r.returncode}
         if r.summary is not None:

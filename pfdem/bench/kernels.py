@@ -15,11 +15,15 @@ from __future__ import annotations
 
 import argparse
 import time
+from typing import TYPE_CHECKING
 
 import numpy as np
 
+if TYPE_CHECKING:
+    from collections.abc import Callable
 
-def timed(fn, n: int = 15) -> tuple[float, float]:
+
+def timed(fn: Callable, n: int = 15) -> tuple[float, float]:
     """(median, fastest) seconds of n calls of fn, after one warm-up call."""
     fn()
     times = []
@@ -32,7 +36,8 @@ def timed(fn, n: int = 15) -> tuple[float, float]:
 
 def report(name: str, seconds: tuple[float, float], count: int, per: str) -> None:
     median, fastest = seconds
-    print(f"{name:<12}{1e3 * median:8.2f} ms  {1e9 * median / count:6.1f} ns per {per} (fastest {1e9 * fastest / count:.1f})")
+    print(f"{name:<12}{1e3 * median:8.2f} ms  {1e9 * median / count:6.1f} ns per {per} "
+          f"(fastest {1e9 * fastest / count:.1f})")
 
 
 def main() -> None:

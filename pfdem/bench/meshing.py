@@ -27,7 +27,8 @@ def run_once(h: float, ranks: int) -> dict:
     if r.returncode != 0:
         raise SystemExit(r.stderr)
     cells = int(re.search(r"cells: (\d+)", r.stdout).group(1))
-    t_mesh, t_part = map(float, re.search(r"time: mesh ([\d.]+) s, partition \+ distribute ([\d.]+) s", r.stdout).groups())
+    t_mesh, t_part = map(float, re.search(r"time: mesh ([\d.]+) s, partition \+ distribute ([\d.]+) s",
+                                          r.stdout).groups())
     rss = re.findall(r"MAXRSS (\d+)", r.stderr)
     return dict(h=h, ranks=ranks, cells=cells, mesh_s=t_mesh, partition_s=t_part, wall_s=r.wall_s,
                 peak_rss_mb=(int(rss[-1]) / 1024 if rss else float("nan")))

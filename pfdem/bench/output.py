@@ -24,7 +24,8 @@ def main() -> None:
     p.add_argument("--frames", type=int, default=2000)
     p.add_argument("--cells", type=int, default=200)
     p.add_argument("--edges", type=int, default=300)
-    p.add_argument("-o", "--out", type=Path, default=None, help="directory for the files (a temporary one if not given)")
+    p.add_argument("-o", "--out", type=Path, default=None,
+                   help="directory for the files (a temporary one if not given)")
     a = p.parse_args()
     from mpi4py import MPI
 

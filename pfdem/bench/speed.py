@@ -10,8 +10,10 @@ timed run includes numba compiling the kernels: in a fresh checkout that run com
 caches them, and its wall time is reported as the cold start.
 
 Per row: cells, steps, the median stepping time and cell-steps per second (per core: divided
-by the ranks; also counting only the cell passes the active set computed), the wall time, the median seconds per phase of the loop (bulk and cohesive force
-kernels, contact search (masks, staleness check, rebuilds) and contact forces, load with the borehole-area reduction, ghost exchange, the active set's update, drift,
+by the ranks; also counting only the cell passes the active set computed), the wall time, the
+median seconds per phase of the loop (bulk and cohesive force kernels, contact search (masks,
+staleness check, rebuilds) and contact forces, load with the borehole-area reduction, ghost
+exchange, the active set's update, drift,
 kick, output; from summary.json "timing", the slowest rank per phase), and the peak resident
 memory of the largest rank.
 
@@ -30,11 +32,15 @@ import json
 import statistics
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from pfdem.bench import read_table, write_table
 from pfdem.bench.solver import run_once
+
+if TYPE_CHECKING:
+    from collections.abc import Callable, Sequence
 
 PHASES = ("bulk", "cohesive", "search", "contact", "load", "exchange", "active", "drift", "kick", "output", "other")
 
@@ -70,7 +76,8 @@ def bytes_per_cell_step(cells: int, edges: int, nodes: int) -> float:
     return (cells * BYTES["cell"] + edges * BYTES["edge"] + nodes * BYTES["node"]) / cells
 
 
-def run(out: Path, cases, ranks_list, repeat: int = 3, say=print) -> list[dict]:
+def run(out: Path, cases: Sequence[str], ranks_list: Sequence[int], repeat: int = 3,
+        say: Callable[..., None] = print) -> list[dict]:
     out.mkdir(parents=True, exist_ok=True)
     runs, summary = [], []
     bw = bandwidth()
@@ -85,14 +92,18 @@ def run(out: Path, cases, ranks_list, repeat: int = 3, say=print) -> list[dict]:
                 r["repeat"] = k
                 rows.append(r)
                 runs.append(r)
-            med = lambda key: statistics.median(x[key] for x in rows)
+
+            def med(key, rows=rows):
+                return statistics.median(x[key] for x in rows)
+
             row = {"case": case, "ranks": ranks, "runs": repeat, "cells": rows[0]["cells"], "steps": rows[0]["steps"],
                    "stepping_s": med("stepping"), "wall_s": med("wall"),
                    "cell_steps_per_s": rows[0]["cells"] * rows[0]["steps"] / med("stepping"),
                    "peak_memory_mb": med("peak_memory_mb"), "skipped_fraction": rows[0]["skipped"]}
             row["cell_steps_per_s_per_core"] = row["cell_steps_per_s"] / ranks
             # Cell passes actually computed (the active set skips cells at rest).
-            row["computed_cell_steps_per_s_per_core"] = row["cell_steps_per_s_per_core"] * (1.0 - row["skipped_fraction"])
+            row["computed_cell_steps_per_s_per_core"] = (row["cell_steps_per_s_per_core"]
+                                                         * (1.0 - row["skipped_fraction"]))
             for phase in PHASES:
                 row[f"{phase}_s"] = statistics.median(x["timing"].get(phase, 0.0) for x in rows)
             b = bytes_per_cell_step(rows[0]["cells"], rows[0]["edges"], rows[0]["nodes"])
@@ -115,8 +126,8 @@ def run(out: Path, cases, ranks_list, repeat: int = 3, say=print) -> list[dict]:
     if len(serial) >= 2 and serial[-1]["cells"] > serial[0]["cells"]:
         memory["kb_per_cell"] = ((serial[-1]["peak_memory_mb"] - serial[0]["peak_memory_mb"]) * 1024
                                  / (serial[-1]["cells"] - serial[0]["cells"]))
-    (out / "roofline.json").write_text(json.dumps({"bandwidth_B_per_s": bw, "bytes": BYTES, "warm_up_wall_s": warm["wall"],
-                                                  **memory}, indent=1) + "\n")
+    roofline = {"bandwidth_B_per_s": bw, "bytes": BYTES, "warm_up_wall_s": warm["wall"], **memory}
+    (out / "roofline.json").write_text(json.dumps(roofline, indent=1) + "\n")
     write_table(out / "speed.csv", [{k: v for k, v in r.items() if k != "timing"} for r in runs])
     write_table(out / "speed_summary.csv", summary)
     if memory:

@@ -36,12 +36,16 @@ max_abs_balance, message), OUT/cfl_limits.csv, OUT/long_drift.csv and stability.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from pfdem import launch
 from pfdem.bench import read_table, write_table
 from pfdem.bench.accuracy import never_breaking, pulse_ring, pulse_table
+
+if TYPE_CHECKING:
+    from collections.abc import Callable, Sequence
 
 BALANCE_OK = 0.05
 CFLS = (0.1, 0.25, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0)
@@ -97,7 +101,8 @@ def attempt(out: Path, preset: str, sets: list[str]) -> dict:
         finite = fields_finite(out)
         row.update(dt_s=s["dt"], dt_stable_s=s["dt_stable_estimate"], steps=s["steps"], max_abs_balance=balance,
                    broken_edges=sum(s["fracture"]["broken"].values()), external_work=s["energy"]["external_work"])
-        row["status"] = "stable" if finite and balance < BALANCE_OK else ("unbalanced" if finite else "defect: NaN in fields.h5")
+        row["status"] = ("stable" if finite and balance < BALANCE_OK
+                         else "unbalanced" if finite else "defect: NaN in fields.h5")
     elif r.returncode in (2, 3) and "Traceback" not in r.stderr and r.stderr.startswith("pfdem: error:"):
         row["status"] = "stopped" if r.returncode == 3 else "refused"
     else:
@@ -108,11 +113,15 @@ def attempt(out: Path, preset: str, sets: list[str]) -> dict:
 
 def agrees(r: dict, base: dict, tol: float = 0.05) -> bool:
     """The run's broken edges and external work are within tol of the reference run's."""
-    close = lambda a, b: abs(a - b) <= tol * max(abs(b), 1e-300) if b else a == b
+
+    def close(a, b):
+        return abs(a - b) <= tol * max(abs(b), 1e-300) if b else a == b
+
     return close(r["broken_edges"], base["broken_edges"]) and close(r["external_work"], base["external_work"])
 
 
-def cfl_family(work: Path, pulse: Path, say, scenes=tuple(SCENES), cfls=CFLS, refine: int = 3):
+def cfl_family(work: Path, pulse: Path, say: Callable[..., None], scenes: Sequence[str] | None = tuple(SCENES),
+               cfls: Sequence[float] = CFLS, refine: int = 3) -> tuple[list[dict], list[dict]]:
     rows, limits = [], []
     for name in scenes:
         preset, sets = SCENES[name](pulse)
@@ -140,7 +149,8 @@ def cfl_family(work: Path, pulse: Path, say, scenes=tuple(SCENES), cfls=CFLS, re
     return rows, limits
 
 
-def sweep_family(work: Path, family: str, key: str, values, preset: str, sets: list[str], say) -> list[dict]:
+def sweep_family(work: Path, family: str, key: str, values: np.ndarray, preset: str, sets: list[str],
+                 say: Callable[..., None]) -> list[dict]:
     rows = []
     for value in values:
         r = attempt(work / f"{family}-{value:g}", preset, sets + [f"{key}={value}"])
@@ -150,17 +160,17 @@ def sweep_family(work: Path, family: str, key: str, values, preset: str, sets: l
     return rows
 
 
-def worst_mesh_seed(seeds=range(1, 21)) -> tuple[int, float]:
+def worst_mesh_seed(seeds: Sequence[int] = range(1, 21)) -> tuple[int, float]:
     from pfdem.mesh import build_mesh
     from pfdem.mesh.topology import angles
     from pfdem.scene import load_scene
 
-    worst = min(((float(angles(m.points, m.cells).min()), s) for s in seeds
-                 for m in [build_mesh(load_scene("paper-baseline", [f"seed={s}"]))]))
+    worst = min((float(angles(m.points, m.cells).min()), s) for s in seeds
+                 for m in [build_mesh(load_scene("paper-baseline", [f"seed={s}"]))])
     return worst[1], worst[0]
 
 
-def long_family(work: Path, pulse: Path, t_end: float, say) -> tuple[list[dict], list[dict]]:
+def long_family(work: Path, pulse: Path, t_end: float, say: Callable[..., None]) -> tuple[list[dict], list[dict]]:
     out = work / "long-ring"
     sets = ring(pulse, t_end=t_end) + ["interfaces.model='none'", f"output.history_every={t_end / 400!r}"]
     r = attempt(out, "paper-baseline", sets)
@@ -173,7 +183,8 @@ def long_family(work: Path, pulse: Path, t_end: float, say) -> tuple[list[dict],
         after = e["t"] >= 2.5e-6  # the pulse is over: the total must stay constant
         drift = [{"t_s": float(t), "energy_error": float(x)} for t, x in zip(e["t"], total)]
         say(f"  long ring to {t_end * 1e3:g} ms: {r['steps']} steps, {r['wall_s']:.1f} s; total energy error "
-            f"{total[after][0]:.2e} at 2.5 us, {total[-1]:.2e} at the end (drift {total[-1] - total[after][0]:.2e} of the work)")
+            f"{total[after][0]:.2e} at 2.5 us, {total[-1]:.2e} at the end "
+            f"(drift {total[-1] - total[after][0]:.2e} of the work)")
     else:
         say(f"  long ring: {r['status']}: {r['message'][:200]}")
     return rows, drift
@@ -217,7 +228,7 @@ def plot(out: Path) -> Path:
     return save(fig, out / "stability.png")
 
 
-def run(out: Path, families, long_end: float = 1e-3, say=print) -> list[dict]:
+def run(out: Path, families: Sequence[str], long_end: float = 1e-3, say: Callable[..., None] = print) -> list[dict]:
     out.mkdir(parents=True, exist_ok=True)
     work = out / "runs"
     work.mkdir(exist_ok=True)
@@ -237,7 +248,8 @@ def run(out: Path, families, long_end: float = 1e-3, say=print) -> list[dict]:
         seed, angle = worst_mesh_seed()
         say(f"  mesh: seed {seed} has the smallest triangle angle, {angle:.2f} degrees")
         r = attempt(work / f"mesh-seed{seed}", "paper-baseline", [f"seed={seed}", "t_end=8e-6", "output.every=2e-6"])
-        rows.append(dict(family="mesh", case=f"seed {seed}, min angle {angle:.2f} deg", setting="seed", value=seed, **r))
+        rows.append(dict(family="mesh", case=f"seed {seed}, min angle {angle:.2f} deg", setting="seed", value=seed,
+                         **r))
         say(f"  mesh seed {seed}: {r['status']}")
     if "long" in families:
         long_rows, drift = long_family(work, pulse, long_end, say)

@@ -33,13 +33,15 @@ import numpy as np
 from numba import njit, vectorize
 
 
-def penalty_stiffness(factor, youngs_modulus, size):
+def penalty_stiffness(factor: float, youngs_modulus: np.ndarray | float,
+                      size: np.ndarray | float) -> np.ndarray | float:
     """The default penalty of an edge, K = factor E / h (Pa/m): the compliance the springs add
     per unit length, 1 / (K h) = 1 / (factor E), is a fixed fraction of the bulk's."""
     return factor * youngs_modulus / size
 
 
-def consistent_stiffness(stiffness, strength, g_min):
+def consistent_stiffness(stiffness: np.ndarray | float, strength: np.ndarray | float,
+                         g_min: float) -> np.ndarray | float:
     """The penalty actually used: K = max(K, t0^2 / G_min), G_min = min(G_I, G_II).
 
     With both penalties so bounded, the elastic energy stored at initiation,
@@ -52,13 +54,13 @@ F8 = "float64"
 
 
 @njit(cache=True, inline="always")
-def initiation_ratio(dn, ds, kn, ks, tn0, ts0):
+def initiation_ratio(dn: float, ds: float, kn: float, ks: float, tn0: float, ts0: float) -> float:
     """r = max(K_n <d_n> / t_n0, K_s |d_s| / t_s0): damage can grow only where r > 1."""
     return max(kn * max(dn, 0.0) / tn0, ks * abs(ds) / ts0)
 
 
 @njit(cache=True, inline="always")
-def beyond_strength(dn, ds, kn, ks, tn0, ts0):
+def beyond_strength(dn: float, ds: float, kn: float, ks: float, tn0: float, ts0: float) -> bool:
     """K_n <d_n> > t_n0 or K_s |d_s| > t_s0, without a division. When it is False,
     :func:`initiation_ratio` <= 1 exactly (a <= b gives fl(a / b) <= 1 for b > 0: the division
     is correctly rounded and 1 is a double), so this may screen the ratio's two divisions
@@ -67,7 +69,8 @@ def beyond_strength(dn, ds, kn, ks, tn0, ts0):
 
 
 @njit(cache=True, inline="always")
-def damage_from_ratio(dn, ds, ratio, damage, kn, ks, gI, gII):
+def damage_from_ratio(dn: float, ds: float, ratio: float, damage: float, kn: float, ks: float, gI: float,
+                      gII: float) -> float:
     """Damage after separations (dn, ds) beyond initiation (ratio > 1), given the damage before."""
     dnp = max(dn, 0.0)
     dm = math.sqrt(dnp * dnp + ds * ds)
@@ -81,7 +84,8 @@ def damage_from_ratio(dn, ds, ratio, damage, kn, ks, gI, gII):
 
 
 @njit(cache=True, inline="always")
-def damage_scalar(dn, ds, damage, kn, ks, tn0, ts0, gI, gII):
+def damage_scalar(dn: float, ds: float, damage: float, kn: float, ks: float, tn0: float, ts0: float, gI: float,
+                  gII: float) -> float:
     """Damage after separations (dn, ds) at one point, given the damage before."""
     ratio = initiation_ratio(dn, ds, kn, ks, tn0, ts0)
     if ratio <= 1.0:
@@ -90,13 +94,13 @@ def damage_scalar(dn, ds, damage, kn, ks, tn0, ts0, gI, gII):
 
 
 @njit(cache=True, inline="always")
-def normal_scalar(dn, damage, kn):
+def normal_scalar(dn: float, damage: float, kn: float) -> float:
     """t_n = K_n d_n (1 - D [d_n > 0]), Pa."""
     return kn * dn * (1.0 - damage) if dn > 0.0 else kn * dn
 
 
 @njit(cache=True, inline="always")
-def shear_scalar(ds, damage, ks):
+def shear_scalar(ds: float, damage: float, ks: float) -> float:
     """t_s = K_s d_s (1 - D), Pa."""
     return ks * ds * (1.0 - damage)
 
@@ -121,7 +125,9 @@ def _ufunc(name: str):
     return globals()[name] if name in globals() else __getattr__(name)
 
 
-def update_damage(dn, ds, damage, kn, ks, tn0, ts0, gI, gII):
+def update_damage(dn: np.ndarray, ds: np.ndarray, damage: np.ndarray, kn: np.ndarray, ks: np.ndarray,
+                  tn0: np.ndarray | float, ts0: np.ndarray | float, gI: np.ndarray | float,
+                  gII: np.ndarray | float) -> np.ndarray:
     """Damage after separations (dn, ds), given the damage before (arrays over integration points)."""
     # The compiled loop may evaluate the softening branch's divisions speculatively for
     # points below initiation; the flags that raises mean nothing.
@@ -129,18 +135,19 @@ def update_damage(dn, ds, damage, kn, ks, tn0, ts0, gI, gII):
         return _ufunc("damage_after")(dn, ds, damage, kn, ks, tn0, ts0, gI, gII)
 
 
-def tractions(dn, ds, damage, kn, ks):
+def tractions(dn: np.ndarray, ds: np.ndarray, damage: np.ndarray, kn: np.ndarray,
+              ks: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """t_n = K_n d_n (1 - D [d_n > 0]),  t_s = K_s d_s (1 - D)  (Pa)."""
     return _ufunc("normal_traction")(dn, damage, kn), _ufunc("shear_traction")(ds, damage, ks)
 
 
-def stored_energy(dn, ds, damage, kn, ks):
+def stored_energy(dn: np.ndarray, ds: np.ndarray, damage: np.ndarray, kn: np.ndarray, ks: np.ndarray) -> np.ndarray:
     """Elastic energy per unit area held by the damaged springs: (t_n d_n + t_s d_s) / 2, J/m^2."""
     tn, ts = tractions(dn, ds, damage, kn, ks)
     return 0.5 * (tn * dn + ts * ds)
 
 
-def undamaged_energy(dn, ds, kn, ks):
+def undamaged_energy(dn: np.ndarray, ds: np.ndarray, kn: np.ndarray, ks: np.ndarray) -> np.ndarray:
     """psi_0 = (K_n <d_n>^2 + K_s d_s^2) / 2: the energy damage acts on, J/m^2.
 
     The dissipation of an increment dD is psi_0 dD (= -dpsi/dD dD).

@@ -45,7 +45,8 @@ from numba import njit
 
 
 @njit(cache=True, inline="always")
-def side_crosses(px, py, qx, qy, v0x, v0y, v1x, v1y, v2x, v2y):
+def side_crosses(px: float, py: float, qx: float, qy: float, v0x: float, v0y: float, v1x: float, v1y: float, v2x: float,
+                 v2y: float) -> tuple[float, float, float]:
     """cross(q - p, v - p) for the three vertices v of the other triangle: > 0 strictly inside
     the line of side p->q of a ccw triangle, 0 on it, < 0 outside. Both the separating-axis
     test and the clipping read these 18 numbers of a pair (each triangle's 3 sides against
@@ -56,7 +57,7 @@ def side_crosses(px, py, qx, qy, v0x, v0y, v1x, v1y, v2x, v2y):
 
 
 @njit(cache=True, inline="always")
-def side_gap(c, px, py, qx, qy):
+def side_gap(c: float, px: float, py: float, qx: float, qy: float) -> float:
     """A side p->q separates when no vertex of the other triangle lies strictly inside its line
     (every cross c <= 0); its gap is then g = min_v -c_v / |q - p| >= 0, the distance from
     that line to the other triangle. Returns -1 when the side does not separate. A side of
@@ -72,7 +73,8 @@ def side_gap(c, px, py, qx, qy):
 
 
 @njit(cache=True, inline="always")
-def clip(fa0, fb0, fa1, fb1, fa2, fb2, e, sx, sy, second):
+def clip(fa0: float, fb0: float, fa1: float, fb1: float, fa2: float, fb2: float, e: float, sx: float, sy: float,
+         second: bool) -> tuple:
     """The parameter range [s0, s1] of a segment a->b (direction (sx, sy)) inside a ccw
     triangle (Cyrus-Beck against its three sides k, with side vectors e = (e_0x, e_0y, e_1x,
     ...) and the crosses fa_k, fb_k of a and b against them); s0 >= s1 when the segment misses it. Points on a
@@ -171,7 +173,9 @@ def _separated(gap, a0x, a0y, a1x, a1y, a2x, a2y, b0x, b0y, b1x, b1y, b2x, b2y, 
 
 
 @njit(cache=True, inline="always")
-def pair_geometry(a0x, a0y, a1x, a1y, a2x, a2y, b0x, b0y, b1x, b1y, b2x, b2y, grad, cen, acc):
+def pair_geometry(a0x: float, a0y: float, a1x: float, a1y: float, a2x: float, a2y: float, b0x: float, b0y: float,
+                  b1x: float, b1y: float, b2x: float, b2y: float, grad: np.ndarray, cen: np.ndarray,
+                  acc: np.ndarray) -> tuple[float, float]:
     """The separating-axis test on the six sides of two ccw triangles a and b (vertex
     coordinates), then, if no side separates, their overlap: (gap, area).
 
@@ -222,7 +226,7 @@ def _corners(x, cn_a, cn_b):
 
 
 @njit(cache=True)
-def separating_gap(x, cn_a, cn_b):
+def separating_gap(x: np.ndarray, cn_a: np.ndarray, cn_b: np.ndarray) -> float:
     """The separating-axis test of :func:`pair_geometry` alone, for two ccw triangles (node
     indices cn_a, cn_b in x): the first separating side's gap, or -1 when no side separates
     (the triangles overlap with a positive area, or touch)."""
@@ -246,7 +250,7 @@ def _overlap_of(a0x, a0y, a1x, a1y, a2x, a2y, b0x, b0y, b1x, b1y, b2x, b2y, grad
 
 
 @njit(cache=True)
-def overlap(x, cn_a, cn_b, grad, cen):
+def overlap(x: np.ndarray, cn_a: np.ndarray, cn_b: np.ndarray, grad: np.ndarray, cen: np.ndarray) -> float:
     """Overlap area A of two ccw triangles (node indices cn_a, cn_b in x), its gradient
     with respect to their six nodes (grad: rows 0-2 triangle a, 3-5 triangle b), and the
     overlap's centroid (cen), by clipping whether or not a side separates them. The overlap
@@ -259,14 +263,15 @@ def overlap(x, cn_a, cn_b, grad, cen):
 
 
 @njit(cache=True, inline="always")
-def counterclockwise(x0, y0, x1, y1, x2, y2):
+def counterclockwise(x0: float, y0: float, x1: float, y1: float, x2: float, y2: float) -> bool:
     """Whether the triangle has a positive signed area: the separating gap bounds the distance
     only from the side of a ccw triangle (an inverted cell's does not)."""
     return (x1 - x0) * (y2 - y0) - (y1 - y0) * (x2 - x0) > 0.0
 
 
 @njit(cache=True, inline="always")
-def barycentric(x0, y0, x1, y1, x2, y2, px, py):
+def barycentric(x0: float, y0: float, x1: float, y1: float, x2: float, y2: float, px: float,
+                py: float) -> tuple[float, float, float]:
     """Barycentric coordinates of p in the triangle, clipped to the triangle."""
     det = (x1 - x0) * (y2 - y0) - (x2 - x0) * (y1 - y0)
     l1 = ((px - x0) * (y2 - y0) - (x2 - x0) * (py - y0)) / det
@@ -277,7 +282,7 @@ def barycentric(x0, y0, x1, y1, x2, y2, px, py):
 
 
 @njit(cache=True, inline="always")
-def friction_force(normal_force, slip_rate, mu, m_eff, dt):
+def friction_force(normal_force: float, slip_rate: float, mu: float, m_eff: float, dt: float) -> float:
     """F = sign(s) min(mu f_n, m_eff |s| / dt): Coulomb, capped so as not to reverse the slip rate s."""
     force = min(mu * normal_force, m_eff * abs(slip_rate) / dt)
     return force if slip_rate > 0 else -force

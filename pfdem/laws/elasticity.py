@@ -8,19 +8,20 @@ from __future__ import annotations
 import numpy as np
 
 
-def lame(youngs_modulus, poisson_ratio):
+def lame(youngs_modulus: np.ndarray | float, poisson_ratio: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
     """lambda = E nu / ((1 + nu)(1 - 2 nu)),  mu = E / (2 (1 + nu))."""
     e, nu = np.asarray(youngs_modulus, float), np.asarray(poisson_ratio, float)
     return e * nu / ((1 + nu) * (1 - 2 * nu)), e / (2 * (1 + nu))
 
 
-def p_wave_speed(youngs_modulus, poisson_ratio, density):
+def p_wave_speed(youngs_modulus: np.ndarray | float, poisson_ratio: np.ndarray | float,
+                 density: np.ndarray | float) -> np.ndarray:
     """c_p = sqrt((lambda + 2 mu) / rho), m/s."""
     lam, mu = lame(youngs_modulus, poisson_ratio)
     return np.sqrt((lam + 2 * mu) / np.asarray(density, float))
 
 
-def cst_gradients(xy: np.ndarray):
+def cst_gradients(xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Areas (c,) and shape-function gradients (c, 3, 2) of triangles with vertices ``xy`` (c, 3, 2).
 
     dN_i/dx = (y_j - y_k) / 2A,  dN_i/dy = (x_k - x_j) / 2A  for (i, j, k) cyclic.
@@ -45,7 +46,7 @@ def cst_strain(grad: np.ndarray, u: np.ndarray) -> np.ndarray:
     return np.stack([exx, eyy, gxy], axis=-1)
 
 
-def corotational_strain(grad: np.ndarray, x: np.ndarray):
+def corotational_strain(grad: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Co-rotational (Biot) strain of each triangle and its rotation angle, from current nodes x (c, 3, 2).
 
     F = sum_i x_i (x) grad N_i (reference gradients); the rotation of its polar decomposition
@@ -72,7 +73,7 @@ def rotate_stress(stress: np.ndarray, theta: np.ndarray) -> np.ndarray:
                      c * s * (sxx - syy) + (c * c - s * s) * sxy], axis=-1)
 
 
-def plane_strain_stress(strain: np.ndarray, lam, mu) -> np.ndarray:
+def plane_strain_stress(strain: np.ndarray, lam: np.ndarray, mu: np.ndarray) -> np.ndarray:
     """s_xx = (lambda + 2 mu) e_xx + lambda e_yy,  s_yy = lambda e_xx + (lambda + 2 mu) e_yy,  s_xy = mu g_xy."""
     exx, eyy, gxy = strain[..., 0], strain[..., 1], strain[..., 2]
     return np.stack([(lam + 2 * mu) * exx + lam * eyy, lam * exx + (lam + 2 * mu) * eyy, mu * gxy], axis=-1)
@@ -94,7 +95,7 @@ def strain_energy(area: np.ndarray, strain: np.ndarray, stress: np.ndarray) -> f
     return 0.5 * float(np.sum(area * np.einsum("ck,ck->c", strain, stress)))
 
 
-def von_mises(stress: np.ndarray, poisson_ratio) -> np.ndarray:
+def von_mises(stress: np.ndarray, poisson_ratio: np.ndarray | float) -> np.ndarray:
     """Equivalent stress in plane strain, with s_zz = nu (s_xx + s_yy):
 
     s_vm = sqrt(((s_xx - s_yy)^2 + (s_yy - s_zz)^2 + (s_zz - s_xx)^2) / 2 + 3 s_xy^2).
@@ -104,7 +105,7 @@ def von_mises(stress: np.ndarray, poisson_ratio) -> np.ndarray:
     return np.sqrt(0.5 * ((sxx - syy) ** 2 + (syy - szz) ** 2 + (szz - sxx) ** 2) + 3 * sxy**2)
 
 
-def cst_stiffness_row_sums(grad: np.ndarray, area: np.ndarray, lam, mu) -> np.ndarray:
+def cst_stiffness_row_sums(grad: np.ndarray, area: np.ndarray, lam: np.ndarray, mu: np.ndarray) -> np.ndarray:
     """Row sums of |K_e| per node and direction (c, 3, 2), K_e = A B^T D B: the Gershgorin bound's input."""
     c = len(area)
     bmat = np.zeros((c, 3, 6))

@@ -18,10 +18,12 @@ from numba import njit, vectorize
 
 @vectorize(["float64(float64, float64, float64, float64, float64, float64, float64)"], cache=True)
 def _pressure(v, e, A, B, R1, R2, omega):
-    return A * (1 - omega / (R1 * v)) * math.exp(-R1 * v) + B * (1 - omega / (R2 * v)) * math.exp(-R2 * v) + omega * e / v
+    return (A * (1 - omega / (R1 * v)) * math.exp(-R1 * v) + B * (1 - omega / (R2 * v)) * math.exp(-R2 * v)
+            + omega * e / v)
 
 
-def jwl_pressure(v, e, A, B, R1, R2, omega):
+def jwl_pressure(v: np.ndarray | float, e: np.ndarray | float, A: float, B: float, R1: float, R2: float,
+                 omega: float) -> np.ndarray | float:
     """p(v, e) of the JWL equation of state, Pa (scalars or arrays; a compiled ufunc)."""
     return _pressure(v, e, A, B, R1, R2, omega)
 
@@ -33,7 +35,7 @@ class Isentrope:
     log_v: np.ndarray
     log_p: np.ndarray
 
-    def pressure(self, v) -> np.ndarray:
+    def pressure(self, v: np.ndarray | float) -> np.ndarray:
         """Pressure at relative volume v (log-log interpolation; v < 1 is held at v = 1)."""
         lv = np.log(np.maximum(np.asarray(v, float), 1.0))
         return np.exp(np.interp(lv, self.log_v, self.log_p))
@@ -56,7 +58,8 @@ class Isentrope:
         return float(np.exp(np.interp(lp, self.log_p[::-1], self.log_v[::-1])))
 
 
-def isentrope(A, B, R1, R2, omega, E0, v_max: float = 1e4, steps: int = 20000) -> Isentrope:
+def isentrope(A: float, B: float, R1: float, R2: float, omega: float, E0: float, v_max: float = 1e4,
+              steps: int = 20000) -> Isentrope:
     """Integrate de/dv = -p(v, e) from (1, E0) to v_max with classical RK4 in s = ln v.
 
     In s: de/ds = -v p(v, e). 20,000 steps over ln(1e4) agree with an adaptive

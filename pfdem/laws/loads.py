@@ -7,16 +7,22 @@ current borehole area over its initial area.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from pfdem.errors import SceneError
 from pfdem.laws.jwl import isentrope, jwl_pressure
 
+if TYPE_CHECKING:
+    from collections.abc import Callable
+
+    from pfdem.scene.schema import Explosive
+
 LOADS: dict[str, type] = {}
 
 
-def register(name: str):
+def register(name: str) -> Callable[[type], type]:
     def wrap(cls):
         LOADS[name] = cls
         cls.name = name
@@ -25,7 +31,7 @@ def register(name: str):
     return wrap
 
 
-def make_load(explosive, base_dir: str = "."):
+def make_load(explosive: Explosive, base_dir: str = ".") -> Callable[[float, float], float]:
     """The load named by ``explosive.load``."""
     if explosive.load not in LOADS:
         raise SceneError(f"explosive.load = \"{explosive.load}\": expected one of {', '.join(LOADS)}")
@@ -45,7 +51,7 @@ class JWLLoad:
 
     uses_volume = True
 
-    def __init__(self, e, base_dir="."):
+    def __init__(self, e: Explosive, base_dir: str = "."):
         self.rise_time = e.rise_time
         self.isentrope = isentrope(e.A, e.B, e.R1, e.R2, e.omega, e.E0)
         self.v1 = self.isentrope.volume_at(e.initial_pressure)
@@ -60,7 +66,7 @@ class PulseLoad:
 
     uses_volume = False
 
-    def __init__(self, e, base_dir="."):
+    def __init__(self, e: Explosive, base_dir: str = "."):
         self.peak, self.rise, self.decay = e.peak_pressure, e.rise_time, e.decay_time
 
     def __call__(self, t: float, volume_ratio: float = 1.0) -> float:
@@ -75,7 +81,7 @@ class TableLoad:
 
     uses_volume = False
 
-    def __init__(self, e, base_dir="."):
+    def __init__(self, e: Explosive, base_dir: str = "."):
         path = Path(e.file) if Path(e.file).is_absolute() else Path(base_dir) / e.file
         try:
             rows = [r.split(",")[:2] for r in path.read_text().splitlines() if r.strip()]
@@ -106,13 +112,13 @@ def is_float(text: str) -> bool:
 class NoLoad:
     uses_volume = False
 
-    def __init__(self, e, base_dir="."):
+    def __init__(self, e: Explosive, base_dir: str = "."):
         pass
 
     def __call__(self, t: float, volume_ratio: float = 1.0) -> float:
         return 0.0
 
 
-def explosion_pressure(e) -> float:
+def explosion_pressure(e: Explosive) -> float:
     """The constant-volume explosion pressure p(1, E0), Pa."""
     return float(jwl_pressure(1.0, e.E0, e.A, e.B, e.R1, e.R2, e.omega))

@@ -7,11 +7,15 @@ arrays; :mod:`pfdem.partition` turns it into a distributed PETSc DMPlex.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from pfdem.mesh import topology
 from pfdem.mesh.topology import BOREHOLE, GRAIN_BOUNDARY, INTRAGRANULAR, OUTER
+
+if TYPE_CHECKING:
+    from pfdem.scene.schema import Scene
 
 
 @dataclass
@@ -55,11 +59,11 @@ class Mesh:
         return {name: int(n) for name, n in zip(self.materials, counts)}
 
 
-def build_mesh(scene) -> Mesh:
+def build_mesh(scene: Scene) -> Mesh:
     """Scene -> grains -> pieces inside the specimen -> triangles -> classified edges."""
+    from pfdem.mesh.gmsh_mesh import mesh_pieces
     from pfdem.microstructure import make_microstructure
     from pfdem.microstructure.specimen import boundary_circles, cut
-    from pfdem.mesh.gmsh_mesh import mesh_pieces
 
     tess = make_microstructure(scene)
     g = scene.geometry
@@ -77,7 +81,8 @@ def build_mesh(scene) -> Mesh:
         materials = [m.name for m in scene.minerals]
     edges, cell_edges, edge_cells = topology.edges_of(cells)
     kind = topology.classify_edges(points, edges, edge_cells, cell_grain, g.center, g.inner_radius, 1e-6 * g.h_inner)
-    return Mesh(points, cells, cell_grain.astype(np.int32), grain_mineral, materials, edges, cell_edges, edge_cells, kind)
+    return Mesh(points, cells, cell_grain.astype(np.int32), grain_mineral, materials, edges, cell_edges, edge_cells,
+                kind)
 
 
 __all__ = ["Mesh", "build_mesh", "INTRAGRANULAR", "GRAIN_BOUNDARY", "BOREHOLE", "OUTER"]

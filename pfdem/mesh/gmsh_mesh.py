@@ -12,13 +12,18 @@ with a the borehole radius and R the outer radius (a rectangle: half its smaller
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from pfdem.errors import MeshError
 from pfdem.microstructure.specimen import Circle, Piece, specimen_radius
 
+if TYPE_CHECKING:
+    from pfdem.scene.schema import Geometry
 
-def size_formula(geometry) -> str:
+
+def size_formula(geometry: Geometry) -> str:
     cx, cy = geometry.center
     a = geometry.inner_radius
     big = specimen_radius(geometry.shape, geometry.outer_radius, geometry.size)
@@ -42,7 +47,7 @@ class Graph:
             self.xy.append((x, y))
         return self.index[k]
 
-    def ring(self, coords) -> list[int]:
+    def ring(self, coords: np.ndarray) -> list[int]:
         ids = [self.point(x, y) for x, y in list(coords)[:-1]]
         ids = [v for i, v in enumerate(ids) if v != ids[i - 1]]
         for a, b in zip(ids, ids[1:] + ids[:1]):
@@ -51,7 +56,8 @@ class Graph:
         return ids
 
 
-def mesh_pieces(pieces: list[Piece], geometry, circles: list[Circle], algorithm: int = 6):
+def mesh_pieces(pieces: list[Piece], geometry: Geometry, circles: list[Circle],
+                algorithm: int = 6) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Triangulate the pieces; returns points (n, 2), ccw cells (c, 3) and the piece of each cell."""
     import gmsh
 

@@ -5,7 +5,12 @@ Pure numpy, no PETSc: each function states the rule it applies.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
+
+if TYPE_CHECKING:
+    from collections.abc import Sequence
 
 #: Edge kinds. The first two are the cohesive faces (values of the `kind` output field).
 INTRAGRANULAR, GRAIN_BOUNDARY, BOREHOLE, OUTER = 0, 1, 2, 3
@@ -37,7 +42,7 @@ def hilbert_index(xy: np.ndarray, bits: int = 16) -> np.ndarray:
     return d
 
 
-def spatial_order(points: np.ndarray, cells: np.ndarray):
+def spatial_order(points: np.ndarray, cells: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Cells sorted along a Hilbert curve through their centroids, and the points renumbered
     in the order the sorted cells first use them: (the cells' order, new points, new cells). Neighbouring cells
     then sit close in memory, and so do their nodes and edges, which is what the time loop's
@@ -51,7 +56,7 @@ def spatial_order(points: np.ndarray, cells: np.ndarray):
     return order, points[used], new_id[cells]
 
 
-def edges_of(cells: np.ndarray):
+def edges_of(cells: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Unique edges (sorted vertex pairs), each cell's three edge ids, and each edge's cells.
 
     ``edge_cells[e] = (c0, c1)`` with ``c1 = -1`` on the boundary; ``c0 < c1`` otherwise.
@@ -73,7 +78,8 @@ def edges_of(cells: np.ndarray):
     return edges, cell_edges, edge_cells
 
 
-def classify_edges(points, edges, edge_cells, cell_grain, centre, inner_radius, tol) -> np.ndarray:
+def classify_edges(points: np.ndarray, edges: np.ndarray, edge_cells: np.ndarray, cell_grain: np.ndarray,
+                   centre: Sequence[float], inner_radius: float, tol: float) -> np.ndarray:
     """Kind of each edge.
 
     Interior edges: GRAIN_BOUNDARY when the two cells belong to different grains,
@@ -102,7 +108,7 @@ def angles(points: np.ndarray, cells: np.ndarray) -> np.ndarray:
     return out
 
 
-def dual_graph(edge_cells: np.ndarray, ncells: int):
+def dual_graph(edge_cells: np.ndarray, ncells: int) -> tuple[np.ndarray, np.ndarray]:
     """CSR adjacency (xadj, adjncy) of cells sharing an edge: the graph METIS partitions."""
     inner = edge_cells[edge_cells[:, 1] >= 0]
     a = np.concatenate([inner[:, 0], inner[:, 1]])
@@ -123,7 +129,7 @@ def count_bodies(edge_cells: np.ndarray, ncells: int) -> int:
     return int(connected_components(graph, directed=False)[0])
 
 
-def point_in_triangles(tri: np.ndarray, p):
+def point_in_triangles(tri: np.ndarray, p: Sequence[float]) -> tuple[np.ndarray, np.ndarray]:
     """Which triangles (n, 3, 2) contain the point p, boundary included (to 1e-12), and p's
     barycentric coordinates in each (n, 3): p = sum_i lam_i x_i, lam = (1 - l1 - l2, l1, l2)."""
     a, b, c = tri[:, 0], tri[:, 1], tri[:, 2]

@@ -2,12 +2,19 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from pfdem.microstructure.tessellation import Tessellation, voronoi_polycrystal
 
+if TYPE_CHECKING:
+    from collections.abc import Sequence
 
-def make_microstructure(scene) -> Tessellation:
+    from pfdem.scene.schema import Scene
+
+
+def make_microstructure(scene: Scene) -> Tessellation:
     """The grains of ``microstructure.box`` (or of the file) for a scene, minerals assigned.
 
     ``homogeneous``: one grain covering the box; its material is the area-weighted mean.
@@ -29,7 +36,7 @@ def make_microstructure(scene) -> Tessellation:
     return voronoi_polycrystal(fractions, diameters, lo, hi, scene.seed, min_edge=0.5 * g.h_inner)
 
 
-def assign_minerals(areas: np.ndarray, fractions, seed: int) -> np.ndarray:
+def assign_minerals(areas: np.ndarray, fractions: Sequence[float], seed: int) -> np.ndarray:
     """Minerals for grains of given areas: in a seeded random order, each grain goes to the
     mineral furthest below its area share, so the fractions hold to about one grain's area."""
     rng = np.random.default_rng(seed)

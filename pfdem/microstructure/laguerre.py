@@ -14,9 +14,13 @@ the box exactly.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from scipy.spatial import ConvexHull
+
+if TYPE_CHECKING:
+    from collections.abc import Sequence
 
 
 @dataclass
@@ -32,7 +36,7 @@ class PowerDiagram:
     side_length: np.ndarray
     seed_distance: np.ndarray
 
-    def area_jacobian(self):
+    def area_jacobian(self) -> np.ndarray:
         """dA_i/dw_j: -l_ij / (2 |p_i - p_j|) for neighbours, the negated row sum on the diagonal.
 
         Moving the weight of a seed shifts the side it shares with j by dw / (2 |p_i - p_j|).
@@ -58,7 +62,7 @@ def mirror(points: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     return np.concatenate(out)
 
 
-def power_diagram(points: np.ndarray, weights: np.ndarray, lo, hi) -> PowerDiagram:
+def power_diagram(points: np.ndarray, weights: np.ndarray, lo: Sequence[float], hi: Sequence[float]) -> PowerDiagram:
     """The power diagram of ``points`` with ``weights`` clipped to the box [lo, hi].
 
     A seed whose weight is too small to own any area gets an empty cell.

@@ -4,14 +4,18 @@ physical surface per grain whose name is the mineral."""
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from pfdem.errors import SceneError
 from pfdem.microstructure.tessellation import Tessellation, polygon_area
 
+if TYPE_CHECKING:
+    from pfdem.scene.schema import Scene
 
-def read_microstructure(path: Path, scene) -> Tessellation:
+
+def read_microstructure(path: Path, scene: Scene) -> Tessellation:
     if path.suffix == ".tess":
         return read_tess(path, scene)
     return read_msh(path, scene)
@@ -32,7 +36,7 @@ def _sections(text: str) -> dict[str, list[str]]:
     return out
 
 
-def read_tess(path: Path, scene) -> Tessellation:
+def read_tess(path: Path, scene: Scene) -> Tessellation:
     """Neper ``.tess`` (2D): vertices from ``**vertex``, grain polygons from ``**face``.
 
     Minerals come from the cells' ``*group`` (group k = k-th [[minerals]] entry) when
@@ -68,13 +72,15 @@ def read_tess(path: Path, scene) -> Tessellation:
         i = cell.index("*group")
         groups = np.array(" ".join(cell[i + 1 :]).split()[: len(grains)], int) - 1
         if groups.min() < 0 or groups.max() >= len(scene.minerals):
-            raise SceneError(f"{key} = \"{path}\": *group values must be 1..{len(scene.minerals)} (one per [[minerals]] entry)")
+            raise SceneError(f"{key} = \"{path}\": *group values must be 1..{len(scene.minerals)} "
+                             "(one per [[minerals]] entry)")
     areas = np.array([polygon_area(vertices[g]) for g in grains])
-    mineral = groups if groups is not None else assign_minerals(areas, [m.area_fraction for m in scene.minerals], scene.seed)
+    mineral = groups if groups is not None else assign_minerals(areas, [m.area_fraction for m in scene.minerals],
+                                                                scene.seed)
     return Tessellation(vertices, grains, mineral, vertices.min(0), vertices.max(0))
 
 
-def read_msh(path: Path, scene) -> Tessellation:
+def read_msh(path: Path, scene: Scene) -> Tessellation:
     """gmsh ``.msh``: the triangles of each physical surface, united, make one grain."""
     import gmsh
     from shapely.geometry import Polygon
@@ -96,7 +102,8 @@ def read_msh(path: Path, scene) -> Tessellation:
         for dim, tag in gmsh.model.getPhysicalGroups(2):
             name = gmsh.model.getPhysicalName(dim, tag)
             if name not in names:
-                raise SceneError(f"{key} = \"{path}\": physical surface '{name}' is not a mineral (allowed: {', '.join(names)})")
+                raise SceneError(f"{key} = \"{path}\": physical surface '{name}' is not a mineral "
+                                 f"(allowed: {', '.join(names)})")
             tris = []
             for entity in gmsh.model.getEntitiesForPhysicalGroup(dim, tag):
                 types, _, nodes = gmsh.model.mesh.getElements(2, entity)

@@ -25,12 +25,18 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from shapely.geometry import Polygon
 from shapely.ops import unary_union
 
 from pfdem.errors import MeshError
+
+if TYPE_CHECKING:
+    from collections.abc import Sequence
+
+    from pfdem.scene.schema import Geometry
 
 SLIVER_FRACTION = 0.5
 CLEARANCE = 0.3
@@ -68,7 +74,8 @@ class Circle:
             gap = np.abs(np.angle(np.exp(1j * (regular[:, None] - crossings[None, :]))))
             regular = regular[gap.min(1) * self.radius > 0.5 * self.spacing]
         angles = np.unique(np.concatenate([regular, crossings]))
-        return np.column_stack([self.centre[0] + self.radius * np.cos(angles), self.centre[1] + self.radius * np.sin(angles)])
+        return np.column_stack([self.centre[0] + self.radius * np.cos(angles),
+                                self.centre[1] + self.radius * np.sin(angles)])
 
     def signed_depth(self, p: np.ndarray, inside: bool) -> np.ndarray:
         """Distance from the circle into the specimen (the specimen is inside the circle if ``inside``)."""
@@ -96,7 +103,8 @@ class Piece:
     shape: Polygon
 
 
-def clear_circles(vertices: np.ndarray, grains: list[np.ndarray], geometry) -> tuple[np.ndarray, list[np.ndarray]]:
+def clear_circles(vertices: np.ndarray, grains: list[np.ndarray],
+                  geometry: Geometry) -> tuple[np.ndarray, list[np.ndarray]]:
     """Keep grain corners and grain boundaries at least CLEARANCE * h away from the circles."""
     vertices = vertices.copy()
     grains = [np.asarray(g) for g in grains]
@@ -110,7 +118,8 @@ def clear_circles(vertices: np.ndarray, grains: list[np.ndarray], geometry) -> t
         # (or dip into it): a corner at the point closest to its centre, moved to depth D.
         # (Inside a convex outer circle a side is never closer to it than its ends.)
         for _ in range(0 if inside else 8):
-            pairs = np.unique(np.sort(np.concatenate([np.column_stack([g, np.roll(g, -1)]) for g in grains]), axis=1), axis=0)
+            pairs = np.unique(np.sort(np.concatenate([np.column_stack([g, np.roll(g, -1)]) for g in grains]), axis=1),
+                              axis=0)
             a, b = vertices[pairs[:, 0]], vertices[pairs[:, 1]]
             da, db = c.signed_depth(a, inside), c.signed_depth(b, inside)
             seg = b - a
@@ -128,7 +137,8 @@ def clear_circles(vertices: np.ndarray, grains: list[np.ndarray], geometry) -> t
     return vertices, grains
 
 
-def reroute_shallow_crossings(vertices, grains, c: Circle, inside: bool, depth: float):
+def reroute_shallow_crossings(vertices: np.ndarray, grains: list[np.ndarray], c: Circle, inside: bool,
+                              depth: float) -> tuple[np.ndarray, list[np.ndarray]]:
     """Make grain boundaries cross the circle at 90 degrees where they would cross at a shallow angle.
 
     Side a-b with a inside and b outside, crossing once at X with angle theta (between
@@ -188,7 +198,8 @@ def segments_cross(p: np.ndarray, q: np.ndarray, a: np.ndarray, b: np.ndarray) -
     """Does segment p-q properly cross each segment a-b? (strict orientation tests)"""
 
     def orient(u, v, w):
-        return np.sign((v[..., 0] - u[..., 0]) * (w[..., 1] - u[..., 1]) - (v[..., 1] - u[..., 1]) * (w[..., 0] - u[..., 0]))
+        return np.sign((v[..., 0] - u[..., 0]) * (w[..., 1] - u[..., 1]) - (v[..., 1] - u[..., 1]) * (w[...,
+                                                                                                        0] - u[..., 0]))
 
     return (orient(p, q, a) * orient(p, q, b) < 0) & (orient(a, b, p) * orient(a, b, q) < 0)
 
@@ -205,19 +216,19 @@ def insert_chain(grain: np.ndarray, a: int, b: int, chain: list[int]) -> np.ndar
     return grain
 
 
-def circle_sides(geometry) -> list[bool]:
+def circle_sides(geometry: Geometry) -> list[bool]:
     """For each boundary circle: is the specimen inside it?"""
     sides = [False] if geometry.inner_radius > 0 else []
     return sides + ([True] if geometry.shape == "ring" else [])
 
 
-def specimen_radius(shape: str, outer_radius, size) -> float:
+def specimen_radius(shape: str, outer_radius: float, size: Sequence[float]) -> float:
     """How far the specimen reaches from its centre: the ring's outer radius, or half the
     block's smaller side (the mesh size grading and the crack zones both run to it)."""
     return float(outer_radius) if shape == "ring" else float(min(size)) / 2
 
 
-def boundary_circles(geometry) -> list[Circle]:
+def boundary_circles(geometry: Geometry) -> list[Circle]:
     circles = []
     if geometry.inner_radius > 0:
         circles.append(Circle(tuple(geometry.center), geometry.inner_radius, geometry.h_inner))
@@ -232,7 +243,7 @@ def tessellation_segments(vertices: np.ndarray, grains: list[np.ndarray]) -> tup
     return vertices[pairs[:, 0]], vertices[pairs[:, 1]]
 
 
-def specimen_shape(geometry, circles: list[Circle], crossings: list[np.ndarray]) -> Polygon:
+def specimen_shape(geometry: Geometry, circles: list[Circle], crossings: list[np.ndarray]) -> Polygon:
     cx, cy = geometry.center
     holes = []
     if geometry.inner_radius > 0:
@@ -241,11 +252,12 @@ def specimen_shape(geometry, circles: list[Circle], crossings: list[np.ndarray])
         outer = circles[-1].polygon(crossings[-1])
     else:
         w, h = geometry.size
-        outer = np.array([[cx - w / 2, cy - h / 2], [cx + w / 2, cy - h / 2], [cx + w / 2, cy + h / 2], [cx - w / 2, cy + h / 2]])
+        outer = np.array([[cx - w / 2, cy - h / 2], [cx + w / 2, cy - h / 2], [cx + w / 2, cy + h / 2], [cx - w / 2,
+                                                                                                         cy + h / 2]])
     return Polygon(outer, holes)
 
 
-def cut(vertices: np.ndarray, grains: list[np.ndarray], geometry) -> list[Piece]:
+def cut(vertices: np.ndarray, grains: list[np.ndarray], geometry: Geometry) -> list[Piece]:
     """The pieces of the grains inside the specimen, repaired as described above."""
     circles = boundary_circles(geometry)
     vertices, grains = clear_circles(vertices, grains, geometry)
@@ -290,7 +302,8 @@ def merge_slivers(pieces: list[Piece], min_area: float) -> list[Piece]:
         shared = [(sliver.boundary.intersection(p.shape.boundary).length, j) for j, p in enumerate(pieces) if j != i]
         length, j = max(shared)
         if length <= 0:
-            raise MeshError(f"a grain piece of {sliver.area:.3g} m^2 touches no other grain; refine the mesh or change the seed")
+            raise MeshError(f"a grain piece of {sliver.area:.3g} m^2 touches no other grain; refine the mesh or "
+                            "change the seed")
         merged = unary_union([pieces[j].shape, sliver])
         if not isinstance(merged, Polygon):
             raise MeshError("merging a sliver left a disconnected grain piece")

@@ -18,12 +18,16 @@ mineral are rescaled to sum to f_m A, so the area fractions hold by construction
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from scipy.special import ndtri
 
 from pfdem.errors import MeshError
 from pfdem.microstructure.laguerre import power_diagram
+
+if TYPE_CHECKING:
+    from collections.abc import Sequence
 
 #: Spread of the grain diameters (Neper's grain-growth morphology uses about 0.35).
 DIAMETER_CV = 0.35
@@ -57,7 +61,7 @@ def polygon_area(xy: np.ndarray) -> float:
     return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
 
 
-def grain_counts(fractions, diameters, box_area: float) -> np.ndarray:
+def grain_counts(fractions: Sequence[float], diameters: Sequence[float], box_area: float) -> np.ndarray:
     mean_area = np.pi / 4 * np.asarray(diameters) ** 2 * (1 + DIAMETER_CV**2)
     return np.maximum(1, np.rint(np.asarray(fractions) * box_area / mean_area)).astype(int)
 
@@ -70,7 +74,8 @@ def lognormal_diameters(n: int, mean: float, rng: np.random.Generator) -> np.nda
     return mean * z / z.mean()
 
 
-def voronoi_polycrystal(fractions, diameters, lo, hi, seed: int, min_edge: float = 0.0) -> Tessellation:
+def voronoi_polycrystal(fractions: Sequence[float], diameters: Sequence[float], lo: Sequence[float],
+                        hi: Sequence[float], seed: int, min_edge: float = 0.0) -> Tessellation:
     """Grains of the box [lo, hi] for minerals with the given area fractions and mean diameters.
 
     ``min_edge`` (m): grain-boundary segments shorter than this are collapsed
@@ -110,11 +115,12 @@ def voronoi_polycrystal(fractions, diameters, lo, hi, seed: int, min_edge: float
     return Tessellation(vertices, grains, mineral, lo, hi)
 
 
-def fits(d, target) -> bool:
+def fits(d: np.ndarray, target: np.ndarray) -> bool:
     return bool(d.areas.min() > 0 and np.max(np.abs(target - d.areas) / target) < 5 * AREA_TOLERANCE)
 
 
-def fit_areas(points, weights, target, lo, hi):
+def fit_areas(points: np.ndarray, weights: np.ndarray, target: np.ndarray, lo: Sequence[float],
+              hi: Sequence[float]) -> tuple[np.ndarray, np.ndarray]:
     """Weights that give every power cell its target area, for fixed seeds.
 
     Damped Newton on J dw = A_target - A with J = dA/dw (a graph Laplacian: the
@@ -148,7 +154,8 @@ def fit_areas(points, weights, target, lo, hi):
     return weights, d
 
 
-def collapse_short_edges(vertices, grains, lo, hi, min_edge):
+def collapse_short_edges(vertices: np.ndarray, grains: list[np.ndarray], lo: Sequence[float], hi: Sequence[float],
+                         min_edge: float) -> tuple[np.ndarray, list[np.ndarray]]:
     """Merge the two ends of every grain-boundary segment shorter than ``min_edge``.
 
     Vertices on the box keep to it: a wall vertex absorbs an interior one, and

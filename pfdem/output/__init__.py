@@ -10,9 +10,18 @@ uses, with progress lines.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from collections.abc import Callable
+
+    from mpi4py import MPI
+
+    from pfdem.scene.schema import Scene
+    from pfdem.solver.stepper import Simulation
 
 
-def write_scene(out: Path, scene, comm) -> None:
+def write_scene(out: Path, scene: Scene, comm: MPI.Comm) -> None:
     """OUT/scene.toml, the resolved scene that runs (rank 0; the folder made first; collective)."""
     from pfdem.scene import scene_to_toml
 
@@ -22,7 +31,7 @@ def write_scene(out: Path, scene, comm) -> None:
     comm.Barrier()
 
 
-def file_monitors(out: Path, sim) -> list:
+def file_monitors(out: Path, sim: Simulation) -> list:
     """The histories and the frames of ``sim`` in ``out`` (collective)."""
     from pfdem.output.fields import Frames
     from pfdem.output.histories import Histories
@@ -30,7 +39,7 @@ def file_monitors(out: Path, sim) -> list:
     return [Histories(out, sim), Frames(out, sim)]
 
 
-def run_monitors(out: Path, sim, say, mesh: dict | None, started: float) -> list:
+def run_monitors(out: Path, sim: Simulation, say: Callable[..., None], mesh: dict | None, started: float) -> list:
     """The monitors of ``pfdem run`` (collective): histories, frames, progress lines through ``say``
     and the summary (``mesh``: :func:`~pfdem.output.summary.mesh_figures` on rank 0; ``started``:
     the run's start, ``time.perf_counter``)."""

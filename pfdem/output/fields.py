@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -24,11 +25,17 @@ from pfdem.laws.elasticity import von_mises
 from pfdem.output.xdmf import number_type, offsets, open_h5
 from pfdem.solver.monitors import Every, Monitor, StepState
 
+if TYPE_CHECKING:
+    from mpi4py import MPI
+
+    from pfdem.solver.stepper import Simulation
+
 
 class FieldWriter:
     """The two grids' datasets in ``fields.h5`` and their XDMF index (module docstring)."""
 
-    def __init__(self, out: Path, comm, cell_xy, cell_static: dict, edge_xy, edge_static: dict):
+    def __init__(self, out: Path, comm: MPI.Comm, cell_xy: np.ndarray, cell_static: dict, edge_xy: np.ndarray,
+                 edge_static: dict):
         """``cell_xy`` (n, 3, 2): reference nodes of the owned cells in output order; ``edge_xy``
         (m, 2, 2) likewise for the owned cohesive edges (m may be 0 on some ranks or all)."""
         self.comm, self.out = comm, out
@@ -45,7 +52,8 @@ class FieldWriter:
             self.m = len(edge_xy)
             self.estart, self.etotal = offsets(comm, self.m)
             self._rows("cohesive/geometry", edge_xy.reshape(-1, 2), 2, edge=True)
-            self._rows("cohesive/topology", (2 * self.estart + np.arange(2 * self.m, dtype=np.int32)).reshape(-1, 2), 1, edge=True)
+            self._rows("cohesive/topology", (2 * self.estart + np.arange(2 * self.m, dtype=np.int32)).reshape(-1, 2),
+                       1, edge=True)
             for k, v in edge_static.items():
                 self._rows(f"cohesive/{k}", v, 1, edge=True)
         self.cell_static = {k: v.dtype for k, v in cell_static.items()}
@@ -90,7 +98,8 @@ class FieldWriter:
     # ------------------------------------------------------------------ XDMF text
     def _item(self, path: str, dims: tuple, number: str, precision: int) -> str:
         d = " ".join(str(x) for x in dims)
-        return f'<DataItem Dimensions="{d}" NumberType="{number}" Precision="{precision}" Format="HDF">{self.h5path.name}:/{path}</DataItem>'
+        return (f'<DataItem Dimensions="{d}" NumberType="{number}" Precision="{precision}" Format="HDF">'
+                f'{self.h5path.name}:/{path}</DataItem>')
 
     def _attribute(self, name, path, center, rows, shape, number, precision) -> str:
         kind = "Scalar" if not shape else ("Vector" if shape == (2,) else "Matrix")
@@ -103,7 +112,8 @@ class FieldWriter:
         text = (f'      <Grid Name="{name}" GridType="Uniform">\n        <Time Value="{t!r}"/>\n'
                 f'        <Topology TopologyType="{topo}" NumberOfElements="{rows}"{extra}>'
                 f'{self._item(f"{name}/topology", (rows, nodes_per), "Int", 4)}</Topology>\n'
-                f'        <Geometry GeometryType="XY">{self._item(f"{name}/geometry", (nodes_per * rows, 2), "Float", 8)}</Geometry>\n')
+                f'        <Geometry GeometryType="XY">'
+                f'{self._item(f"{name}/geometry", (nodes_per * rows, 2), "Float", 8)}</Geometry>\n')
         for s, dtype in static.items():
             text += self._attribute(s, f"{name}/{s}", "Cell", rows, (), *number_type(dtype))
         for n, (shape, dtype) in node_f.items():
@@ -139,13 +149,14 @@ class Frames(Monitor):
 
     writes = True
 
-    def __init__(self, out: Path, sim):
+    def __init__(self, out: Path, sim: Simulation):
         m, part, scene = sim.model, sim.part, sim.scene
         self.model, self.fields = m, set(scene.output.fields)
         owned = m.owned_cells[np.argsort(part.cell_id[m.owned_cells])]
         self.cells = owned
         self.nodes = m.cell_nodes[owned].ravel()
-        static = {"grain": part.cell_grain[owned].astype(np.int32), "mineral": part.cell_mineral[owned].astype(np.int32),
+        static = {"grain": part.cell_grain[owned].astype(np.int32),
+                  "mineral": part.cell_mineral[owned].astype(np.int32),
                   "cell_id": part.cell_id[owned].astype(np.int32)}
         coh = m.edges
         oe = np.flatnonzero(coh.owned)

@@ -10,9 +10,13 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from pfdem.solver.gauges import Gauges
 from pfdem.solver.monitors import Every, Monitor, StepState
+
+if TYPE_CHECKING:
+    from pfdem.solver.stepper import Simulation
 
 HEADERS = {
     "gauges": "t,gauge,x,y,ux,uy,vx,vy,sxx,syy,sxy,srr,stt",
@@ -27,7 +31,7 @@ class Histories(Monitor):
 
     writes = True
 
-    def __init__(self, out: Path, sim):
+    def __init__(self, out: Path, sim: Simulation):
         scene, self.comm = sim.scene, sim.comm
         self.gauges = Gauges(scene, sim.model, sim.part, sim.comm)
         self.schedule = Every(scene.output.history_every, zero_is_each_step=True)

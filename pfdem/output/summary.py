@@ -14,14 +14,19 @@ import os
 import resource
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from mpi4py import MPI
 
 from pfdem import __version__
 from pfdem.solver.monitors import Monitor, StepState
 
+if TYPE_CHECKING:
+    from pfdem.mesh import Mesh
+    from pfdem.solver.stepper import Simulation
 
-def mesh_figures(mesh, intrinsic: bool) -> dict:
+
+def mesh_figures(mesh: Mesh, intrinsic: bool) -> dict:
     """summary.json's figures of the serial mesh: its cohesive edges by kind (none on a continuous
     mesh) and its grains per mineral."""
     coh = {"intragranular": mesh.count(0), "grain_boundary": mesh.count(1)} if intrinsic else \
@@ -36,7 +41,7 @@ class Summary(Monitor):
 
     reads_fields = False
 
-    def __init__(self, out: Path, sim, mesh: dict | None, started: float, sources: list[Monitor]):
+    def __init__(self, out: Path, sim: Simulation, mesh: dict | None, started: float, sources: list[Monitor]):
         self.out, self.sim, self.mesh, self.started, self.sources = out, sim, mesh, started, sources
         self.written = {}
 
@@ -46,7 +51,7 @@ class Summary(Monitor):
     def due(self, state: StepState) -> bool:
         return False
 
-    def finish(self, sim) -> None:
+    def finish(self, sim: Simulation) -> None:
         comm = sim.comm
         run = sim.figures()
         parts = {}

@@ -10,11 +10,18 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
+if TYPE_CHECKING:
+    import h5py
+    from mpi4py import MPI
 
-def open_h5(path: Path, comm):
+    from pfdem.partition import Partition
+
+
+def open_h5(path: Path, comm: MPI.Comm) -> h5py.File:
     """An h5py file for writing, with the MPI-IO driver when there is more than one rank."""
     import h5py
 
@@ -27,7 +34,7 @@ def open_h5(path: Path, comm):
     return h5py.File(path, "w")
 
 
-def number_type(dtype) -> tuple[str, int]:
+def number_type(dtype: np.dtype) -> tuple[str, int]:
     """The XDMF NumberType and Precision of a numpy dtype: ("Int", 4) for int32, ("Float", 8) for
     float64, and so on (UInt, Char for 1-byte integers)."""
     dtype = np.dtype(dtype)
@@ -42,7 +49,7 @@ def number_type(dtype) -> tuple[str, int]:
     raise ValueError(f"no XDMF number type for {dtype}")
 
 
-def offsets(comm, count: int) -> tuple[int, int]:
+def offsets(comm: MPI.Comm, count: int) -> tuple[int, int]:
     """(first row of this rank, total rows) for ``count`` rows per rank."""
     from mpi4py import MPI
 
@@ -51,7 +58,7 @@ def offsets(comm, count: int) -> tuple[int, int]:
     return (start or 0), total
 
 
-def write_mesh(out: Path, partition, comm, name: str = "mesh") -> Path:
+def write_mesh(out: Path, partition: Partition, comm: MPI.Comm, name: str = "mesh") -> Path:
     """``OUT/mesh.h5`` + ``OUT/mesh.xdmf``: owned triangles with cell fields grain, mineral, rank, cell_id."""
     owned = partition.owned_cells
     order = owned[np.argsort(partition.cell_id[owned])]

@@ -8,8 +8,12 @@ one piece of code.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, Callable, Optional
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from collections.abc import Iterator
 
 
 @dataclass(frozen=True)
@@ -53,7 +57,7 @@ def boolean() -> Check:
 ANY = Check("any value of the right type", lambda v: True)
 
 
-def key(default: Any = None, check: Check = ANY, doc: str = "", factory: Callable[[], Any] | None = None):
+def key(default: Any = None, check: Check = ANY, doc: str = "", factory: Callable[[], Any] | None = None) -> object:
     """A scene key: its default, its allowed values and a one-line description (with units)."""
     meta = {"check": check, "doc": doc}
     if factory is not None:
@@ -107,8 +111,8 @@ class CohesiveParameters:
     shear_strength: float = key(60e6, positive(), "t_s, Pa")
     mode_I_energy: float = key(0.5, positive(), "G_I, J/m^2")
     mode_II_energy: float = key(0.5, positive(), "G_II, J/m^2")
-    normal_stiffness: Optional[float] = key(None, positive(), "K_n, Pa/m (default stiffness_factor*E/h)")
-    shear_stiffness: Optional[float] = key(None, positive(), "K_s, Pa/m (default stiffness_factor*E/h)")
+    normal_stiffness: float | None = key(None, positive(), "K_n, Pa/m (default stiffness_factor*E/h)")
+    shear_stiffness: float | None = key(None, positive(), "K_s, Pa/m (default stiffness_factor*E/h)")
 
 
 @dataclass
@@ -146,7 +150,8 @@ class Solver:
                           "bulk kinematics of the triangles (and frame of the cohesive edges)")
     time_step: str = key("fixed", one_of("fixed", "adaptive"),
                          "fixed: one step from the start; adaptive: re-estimated as edges break and contact starts")
-    active_set: bool = key(True, boolean(), "compute only the cells and edges the wave has reached (exact: same results)")
+    active_set: bool = key(True, boolean(),
+                           "compute only the cells and edges the wave has reached (exact: same results)")
     flush_subnormals: bool = key(True, boolean(),
                                  "time loop with subnormal numbers (< 2.2e-308) flushed to zero (x86 FTZ/DAZ; speed)")
 
@@ -198,7 +203,7 @@ class Scene:
     base_dir: str = field(default=".", repr=False, compare=False, metadata={"internal": True})
 
 
-def describe(cls: type = Scene, prefix: str = ""):
+def describe(cls: type = Scene, prefix: str = "") -> Iterator[tuple[str, object, str, str]]:
     """(dotted key, default, allowed values, description) for every scene key, in file order."""
     import dataclasses
 

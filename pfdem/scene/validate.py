@@ -12,7 +12,7 @@ from pfdem.scene.schema import Scene
 MAX_ESTIMATED_CELLS = 5_000_000
 
 
-def fail(key: str, value, allowed: str) -> None:
+def fail(key: str, value: object, allowed: str) -> None:
     shown = f'"{value}"' if isinstance(value, str) else repr(list(value) if isinstance(value, tuple) else value)
     raise SceneError(f"{key} = {shown}: {allowed}")
 
@@ -40,9 +40,11 @@ def validate(scene: Scene) -> None:
         if g.inner_radius <= 0:
             fail("geometry.inner_radius", g.inner_radius, "a ring needs a borehole radius > 0")
         if g.inner_radius >= g.outer_radius:
-            fail("geometry.inner_radius", g.inner_radius, f"must be smaller than geometry.outer_radius ({g.outer_radius})")
+            fail("geometry.inner_radius", g.inner_radius,
+                 f"must be smaller than geometry.outer_radius ({g.outer_radius})")
     elif g.inner_radius >= min(g.size) / 2:
-        fail("geometry.inner_radius", g.inner_radius, f"the borehole must fit inside the rectangle (< {min(g.size) / 2})")
+        fail("geometry.inner_radius", g.inner_radius,
+             f"the borehole must fit inside the rectangle (< {min(g.size) / 2})")
     if g.h_inner > g.h_outer:
         fail("geometry.h_inner", g.h_inner, f"must not exceed geometry.h_outer ({g.h_outer})")
     width = specimen_width(scene)
@@ -50,7 +52,8 @@ def validate(scene: Scene) -> None:
         fail("geometry.h_outer", g.h_outer, f"must not exceed the specimen's width of material ({width:.6g} m)")
     cells = 2.3 * specimen_area(scene) / (math.sqrt(3) / 4 * g.h_inner * g.h_outer)
     if cells > MAX_ESTIMATED_CELLS:
-        fail("geometry.h_inner", g.h_inner, f"gives about {cells:.3g} cells; at most {MAX_ESTIMATED_CELLS:.3g} are allowed")
+        fail("geometry.h_inner", g.h_inner,
+             f"gives about {cells:.3g} cells; at most {MAX_ESTIMATED_CELLS:.3g} are allowed")
 
     names = [x.name for x in scene.minerals]
     if not names:
@@ -59,7 +62,8 @@ def validate(scene: Scene) -> None:
         fail("minerals", names, "mineral names must be unique")
     total = sum(x.area_fraction for x in scene.minerals)
     if abs(total - 1.0) > 1e-6:
-        fail("minerals.area_fraction", [x.area_fraction for x in scene.minerals], f"must sum to 1 within 1e-6 (sum = {total:.9g})")
+        fail("minerals.area_fraction", [x.area_fraction for x in scene.minerals],
+             f"must sum to 1 within 1e-6 (sum = {total:.9g})")
 
     if m.kind == "voronoi":
         half = (m.box[0] / 2, m.box[1] / 2)
@@ -68,7 +72,8 @@ def validate(scene: Scene) -> None:
             fail("microstructure.box", m.box, f"must cover the specimen ({2 * need[0]:.6g} x {2 * need[1]:.6g} m)")
         for i, x in enumerate(scene.minerals):
             if x.grain_size > min(m.box):
-                fail(f"minerals.{i}.grain_size", x.grain_size, f"must be smaller than the tessellated box ({min(m.box)} m)")
+                fail(f"minerals.{i}.grain_size", x.grain_size,
+                     f"must be smaller than the tessellated box ({min(m.box)} m)")
     if m.kind == "file":
         path = resolve_path(scene, m.file)
         if not m.file or not path.is_file():

@@ -28,16 +28,25 @@ reach is that of the discrete scheme, not the physical wave front.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 from numba import njit
 
 from pfdem.mesh.topology import dual_graph
 from pfdem.solver.kernels.arrays import FAST, corner_nodes, merge_sorted, select
 
+if TYPE_CHECKING:
+    from mpi4py import MPI
+
+    from pfdem.partition import Partition
+    from pfdem.solver.model import Model
+
 
 @njit(**FAST)
-def wake(test, cell_nodes, u, v, live, active, tested, nbr_ptr, nbr, edge_ptr, edge_of, edge_on, intrinsic, is_ghost,
-         grown, count):
+def wake(test: np.ndarray, cell_nodes: np.ndarray, u: np.ndarray, v: np.ndarray, live: np.ndarray, active: np.ndarray,
+         tested: np.ndarray, nbr_ptr: np.ndarray, nbr: np.ndarray, edge_ptr: np.ndarray, edge_of: np.ndarray,
+         edge_on: np.ndarray, intrinsic: bool, is_ghost: np.ndarray, grown: np.ndarray, count: np.ndarray) -> int:
     """Mark live every tested cell with a moving node and grow the sets around it; returns how
     many cells became live."""
     woke = 0
@@ -66,7 +75,9 @@ def _record(flag, x, grown, count, row):
 
 
 @njit(**FAST)
-def mark_live(c, live, active, tested, nbr_ptr, nbr, edge_ptr, edge_of, edge_on, intrinsic, is_ghost, grown, count):
+def mark_live(c: int, live: np.ndarray, active: np.ndarray, tested: np.ndarray, nbr_ptr: np.ndarray, nbr: np.ndarray,
+              edge_ptr: np.ndarray, edge_of: np.ndarray, edge_on: np.ndarray, intrinsic: bool, is_ghost: np.ndarray,
+              grown: np.ndarray, count: np.ndarray) -> None:
     """Cell c is live: it and (intrinsic) its neighbours become active, its edges act, and the
     neighbours are tested from now on. What changed is appended to ``grown`` (rows: cells
     made active, cells to test, edges made to act; ``count`` how many of each), each cell
@@ -87,8 +98,9 @@ def mark_live(c, live, active, tested, nbr_ptr, nbr, edge_ptr, edge_of, edge_on,
 
 
 @njit(**FAST)
-def mark_all_live(cells, live, active, tested, nbr_ptr, nbr, edge_ptr, edge_of, edge_on, intrinsic, is_ghost, grown,
-                  count):
+def mark_all_live(cells: np.ndarray, live: np.ndarray, active: np.ndarray, tested: np.ndarray, nbr_ptr: np.ndarray,
+                  nbr: np.ndarray, edge_ptr: np.ndarray, edge_of: np.ndarray, edge_on: np.ndarray, intrinsic: bool,
+                  is_ghost: np.ndarray, grown: np.ndarray, count: np.ndarray) -> int:
     """mark_live for each of these cells not yet live; returns how many became live."""
     woke = 0
     for c in cells:
@@ -100,7 +112,7 @@ def mark_all_live(cells, live, active, tested, nbr_ptr, nbr, edge_ptr, edge_of, 
 
 
 @njit(**FAST)
-def waiting_cells(tested, live, is_ghost):
+def waiting_cells(tested: np.ndarray, live: np.ndarray, is_ghost: np.ndarray) -> tuple[np.ndarray, int]:
     """The cells to test next step: tested (or ghost) and not yet live; and how many are live."""
     out = np.empty(len(live), np.int64)
     k = 0
@@ -125,14 +137,14 @@ def _keep_not_live(cells, live, out, k):
 
 
 @njit(**FAST)
-def still_waiting(test, added, live):
+def still_waiting(test: np.ndarray, added: np.ndarray, live: np.ndarray) -> np.ndarray:
     """The cells of ``test`` and then of ``added`` not yet live."""
     out = np.empty(len(test) + len(added), np.int64)
     k = _keep_not_live(test, live, out, 0)
     return out[:_keep_not_live(added, live, out, k)]
 
 
-def merged(now, now_rank, added, rank):
+def merged(now: np.ndarray, now_rank: np.ndarray, added: np.ndarray, rank: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``now`` (ordered by ``rank``, whose values at ``now`` are ``now_rank``) with the distinct
     ``added`` not in it inserted in that order, those of negative rank left out; and the ranks."""
     added = added[rank[added] >= 0]
@@ -146,7 +158,7 @@ class ComputeSet:
     every cell and edge of the rank, or those the active set has reached. Each list keeps the
     order of the model's own (cells: ``bulk_cells``; edges: the order they are stored in)."""
 
-    def __init__(self, model):
+    def __init__(self, model: Model):
         self.model = model
         self.only(model.bulk_cells, None)
 
@@ -199,7 +211,7 @@ class ComputeSet:
 class ActiveSet:
     """The live and active cells of one rank, and the model's force passes restricted to them."""
 
-    def __init__(self, model, part, enabled: bool):
+    def __init__(self, model: Model, part: Partition, enabled: bool):
         m = self.model = model
         ncell = len(part.cell_id)
         self.on = enabled and ncell > 0
@@ -247,7 +259,7 @@ class ActiveSet:
         return (self.live, self.active, self.tested, self.nbr_ptr, self.nbr, self.edge_ptr, self.edge_of,
                 self.edge_on, self.intrinsic, self.is_ghost, self.grown, self.count)
 
-    def sources(self, cells) -> None:
+    def sources(self, cells: np.ndarray) -> None:
         """These cells move from the start (or may at any moment: contact candidates)."""
         if not self.on:
             return
@@ -257,7 +269,7 @@ class ActiveSet:
             self.nlive += woke
             self._apply()
 
-    def update(self, u, v) -> None:
+    def update(self, u: np.ndarray, v: np.ndarray) -> None:
         """Wake the tested cells that started moving (after the drift and the ghost exchange)."""
         if not self.on:
             return
@@ -270,7 +282,7 @@ class ActiveSet:
         if self.on:
             self.skipped_cell_steps += len(self.model.bulk_cells) - len(self.model.computed.cells)
 
-    def figures(self, comm, cells: int, steps: int) -> dict:
+    def figures(self, comm: MPI.Comm, cells: int, steps: int) -> dict:
         """summary.json ``active_set`` (collective): whether it was asked for, and the cell passes it
         skipped (cells at rest) as a share of cells x (steps + 1) force evaluations."""
         skipped = comm.allreduce(self.skipped_cell_steps)

@@ -9,16 +9,24 @@ nodes it advances and the area of its owned cells' edges: global sums count each
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from pfdem.mesh.topology import BOREHOLE
 from pfdem.solver.kernels import borehole as kernels
 
+if TYPE_CHECKING:
+    from collections.abc import Sequence
+
+    from pfdem.partition import Partition
+    from pfdem.solver.model import Model
+
 
 class BoreholeWall:
     """The wall edges of one rank and their pressure, work and area (module docstring)."""
 
-    def __init__(self, part, model):
+    def __init__(self, part: Partition, model: Model):
         hole = np.flatnonzero(part.edge_kind == BOREHOLE)
         cells, here = part.local_cells(part.edge_cells[hole, 0])
         hole, cells = hole[here], cells[here]
@@ -57,7 +65,7 @@ class BoreholeWall:
         """The local cells with a node on the loaded wall."""
         return np.flatnonzero(np.isin(self.cell_nodes, self.nodes).any(1))
 
-    def area_units(self, u: np.ndarray, centre, unit: float) -> int:
+    def area_units(self, u: np.ndarray, centre: Sequence[float], unit: float) -> int:
         """This rank's share of the hole's area from the current wall, in integer units of ``unit``.
 
         The wall edges run clockwise around the hole, so the area is -1/2 sum (x_a y_b - x_b y_a)

@@ -42,6 +42,7 @@ from __future__ import annotations
 
 import math
 import time
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -50,6 +51,13 @@ from pfdem.mesh.topology import BOREHOLE, LOCAL_EDGES, OUTER
 from pfdem.solver import search
 from pfdem.solver.kernels.arrays import splice
 from pfdem.solver.kernels.contact import contact_forces
+
+if TYPE_CHECKING:
+    from mpi4py import MPI
+
+    from pfdem.partition import Partition
+    from pfdem.scene.schema import Scene
+    from pfdem.solver.model import Model
 
 
 class PartitionContactError(PfdemError):
@@ -73,12 +81,12 @@ def sorted_member(table: np.ndarray, values: np.ndarray) -> np.ndarray:
     return table[pos] == values
 
 
-def contact_applies(scene) -> bool:
+def contact_applies(scene: Scene) -> bool:
     """Contact needs fragments: the penalty model on an intrinsic cohesive mesh."""
     return scene.contact.model == "penalty" and scene.interfaces.model == "intrinsic"
 
 
-def ghost_layers(scene) -> int:
+def ghost_layers(scene: Scene) -> int:
     """Ghost layers to distribute with: ``contact.ghost_layers`` when contact applies, else one."""
     return scene.contact.ghost_layers if contact_applies(scene) else 1
 
@@ -102,7 +110,7 @@ class Contact:
     #: candidate is evaluated every step, as the tests compare).
     skip_apart = True
 
-    def __init__(self, scene, model, part, comm):
+    def __init__(self, scene: Scene, model: Model, part: Partition, comm: MPI.Comm):
         c = scene.contact
         # Whether any rank has cohesive edges: a decision every rank must take alike (one rank may
         # own none, and contact's collectives would then not match).
@@ -221,7 +229,8 @@ class Contact:
         cells = coh.cells[edges].ravel()
         before = self.mask[cells].copy()
         for side in range(2):
-            np.bitwise_or.at(self.mask, coh.cells[edges, side], np.left_shift(1, self.coh_sides[edges, side].astype(np.int64)))
+            np.bitwise_or.at(self.mask, coh.cells[edges, side], np.left_shift(1, self.coh_sides[edges,
+                                                                                                side].astype(np.int64)))
         changed = cells[self.mask[cells] != before]
         self.new_faces.append(changed)
         self.masks_changed |= len(changed) > 0
@@ -237,7 +246,7 @@ class Contact:
         self.on = total > 0
 
     # ----------------------------------------------------------------- search
-    def local_needs(self, u) -> tuple[bool, bool]:
+    def local_needs(self, u: np.ndarray) -> tuple[bool, bool]:
         """This rank's share of the step's search decisions, with no communication: whether its
         list must be rebuilt (no list yet, or a node of the surface layer may have moved half the
         margin since the build; each cell's move is left in ``moved`` for the force kernel), and
@@ -247,7 +256,7 @@ class Contact:
         self.move = search.largest_move(u, self.u_built, self.contact_nodes, self.moved)
         return self.move > 0.5 * self.margin, self.masks_changed
 
-    def update(self, u, rebuild: bool | None = None, masks_changed: bool | None = None) -> None:
+    def update(self, u: np.ndarray, rebuild: bool | None = None, masks_changed: bool | None = None) -> None:
         """Keep the candidate list complete: rebuilt when ``rebuild``, else extended by the pairs
         of the cells that join the surface layer when new faces appear; ghost cells first take
         their owners' masks when ``masks_changed``.
@@ -379,7 +388,7 @@ class Contact:
         self.search_time += time.perf_counter() - start
 
     # ----------------------------------------------------------------- forces
-    def forces(self, u, du, dt: float, f) -> float:
+    def forces(self, u: np.ndarray, du: np.ndarray, dt: float, f: np.ndarray) -> float:
         """Add the contact forces at u to f (du: the last step's displacement of every local
         node, for friction); keep the penalty energy; return the friction dissipation."""
         m = self.model

@@ -14,21 +14,31 @@ count owned edges only, so that a global sum counts each once.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 from mpi4py import MPI
 
 from pfdem import fracture
 from pfdem.laws import cohesive as law
 from pfdem.mesh.topology import GRAIN_BOUNDARY, INTRAGRANULAR
-from pfdem.solver.kernels import cohesive as kernels
 from pfdem.microstructure.specimen import specimen_radius
+from pfdem.solver.kernels import cohesive as kernels
 from pfdem.solver.kernels.arrays import select
+
+if TYPE_CHECKING:
+    from collections.abc import Callable
+
+    from pfdem.partition import Partition
+    from pfdem.scene.schema import Geometry, Scene
+    from pfdem.solver.model import Model
 
 #: The kinds of cohesive edge, as the law table's rows and summary.json's names.
 KINDS = ((INTRAGRANULAR, "intragranular"), (GRAIN_BOUNDARY, "grain_boundary"))
 
 
-def cohesive_slots(node_a: np.ndarray, node_b: np.ndarray, edge_id: np.ndarray, nnodes: int):
+def cohesive_slots(node_a: np.ndarray, node_b: np.ndarray, edge_id: np.ndarray,
+                   nnodes: int) -> tuple[np.ndarray, np.ndarray]:
     """The per-node table the cell pass reads its cohesive forces through.
 
     Point k = 2 e + p of edge e acts with +T_k on node_a[e, p] and -T_k on node_b[e, p]. A node
@@ -56,7 +66,7 @@ def cohesive_slots(node_a: np.ndarray, node_b: np.ndarray, edge_id: np.ndarray, 
 class CohesiveEdges:
     """The cohesive edges of one rank (none for a continuous mesh); see the module docstring."""
 
-    def __init__(self, scene, part, model, present: bool):
+    def __init__(self, scene: Scene, part: Partition, model: Model, present: bool):
         """``model``: the rank's :class:`~pfdem.solver.model.Model` (its nodes, materials and
         cells); ``present``: whether the mesh has cohesive edges at all (intrinsic interfaces)."""
         # Without cohesive edges (a continuous mesh) every array is empty, as the kernels take them.
@@ -142,7 +152,7 @@ class CohesiveEdges:
         return np.repeat(self.length / 2, 2)
 
     # ------------------------------------------------------------------ the pass
-    def forces(self, u: np.ndarray, edges: np.ndarray, corotational: bool):
+    def forces(self, u: np.ndarray, edges: np.ndarray, corotational: bool) -> tuple[float, int, int]:
         """The edge pass over ``edges`` (of those in the kernel): damage and per-point forces at u
         (:func:`pfdem.solver.kernels.cohesive.cohesive_forces`). Returns the energy dissipated on
         owned edges, how many edges became fully damaged and how many are fully damaged and open."""
@@ -152,7 +162,7 @@ class CohesiveEdges:
         self.n_full, self.n_open = out[1], out[2]
         return out
 
-    def separations(self, u: np.ndarray):
+    def separations(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Normal and shear opening at the integration points, d = u_B - u_A in the edge frame (2 per edge)."""
         d = u[self.node_b] - u[self.node_a]
         dn = np.einsum("epi,ei->ep", d, self.normal).ravel()
@@ -185,7 +195,8 @@ class CohesiveEdges:
         kernels.spring_rows(self.in_kernel, self.node_a, self.node_b, self.normal, self.tangent, self.length,
                             self.stiffness, springs)
 
-    def viscous_forces(self, v: np.ndarray, fd: np.ndarray, scatter) -> None:
+    def viscous_forces(self, v: np.ndarray, fd: np.ndarray,
+                       scatter: Callable[[np.ndarray, np.ndarray, np.ndarray], None]) -> None:
         """Add K v of the springs at their current damage to fd (``scatter(f, nodes, values)``)."""
         dvn, dvs = self.separations(v)
         tn, ts = law.tractions(dvn, dvs, self.damage, self.kn, self.ks)
@@ -211,7 +222,7 @@ class CohesiveEdges:
         modes = self.init_mode.reshape(-1, 2)
         return np.where(modes[:, 0] >= 0, modes[:, 0], modes[:, 1])
 
-    def raised_count(self, comm) -> int:
+    def raised_count(self, comm: MPI.Comm) -> int:
         """Owned edges whose penalty was raised to t0^2 / G_min, over all ranks (collective)."""
         return comm.allreduce(int(self.raised[self.owned].sum()))
 
@@ -219,7 +230,7 @@ class CohesiveEdges:
         """Owned edges that have left the cohesive kernel (this rank)."""
         return int(self.owned.sum() - self.owned[self.in_kernel].sum()) if self.count else 0
 
-    def fracture_figures(self, comm) -> dict:
+    def fracture_figures(self, comm: MPI.Comm) -> dict:
         """summary.json ``fracture`` (collective): broken edges, crack and damaged lengths by kind, the
         intergranular fraction, the mode at initiation and the first and last failure times."""
         broken = {name: 0 for _, name in KINDS}
@@ -256,7 +267,7 @@ class CohesiveEdges:
                 "failure_time_s": {"first": first if np.isfinite(first) else None,
                                    "last": last if np.isfinite(last) else None}}
 
-    def zones(self, geometry, comm, present: bool) -> dict:
+    def zones(self, geometry: Geometry, comm: MPI.Comm, present: bool) -> dict:
         """summary.json ``zones`` (collective): the crushed zone, radial and circumferential cracks
         (:func:`pfdem.fracture.zones`) from the owned edges; ``present``: whether the mesh has
         cohesive edges on any rank (a rank may own none)."""

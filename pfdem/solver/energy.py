@@ -20,9 +20,14 @@ part once; the totals agree between rank counts to round-off.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from mpi4py import MPI
+
+if TYPE_CHECKING:
+    from pfdem.solver.contact import Contact
+    from pfdem.solver.model import Model
 
 TINY = 1e-30
 
@@ -58,8 +63,8 @@ class Energies:
                                                                                                        TINY)
 
 
-def reduce_energies(model, contact, comm, u: np.ndarray, v: np.ndarray, work: float, dissipated: float,
-                    friction: float, initial: float | None) -> Energies:
+def reduce_energies(model: Model, contact: Contact, comm: MPI.Comm, u: np.ndarray, v: np.ndarray, work: float,
+                    dissipated: float, friction: float, initial: float | None) -> Energies:
     """The global energies from this rank's shares, in one reduction (none on one rank). ``work``,
     ``dissipated`` and ``friction`` are this rank's sums so far; ``initial`` is K_0, or None at
     t = 0, where it is the energy held now."""

@@ -11,12 +11,22 @@ run skips all of it.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from pfdem.parallel import broadcast
 
+if TYPE_CHECKING:
+    from mpi4py import MPI
+    from petsc4py import PETSc
 
-def value_star_forest(points, comm, start: int, end: int, per_point: int):
+    from pfdem.parallel import PointForest
+    from pfdem.solver.model import Model
+
+
+def value_star_forest(points: PointForest, comm: MPI.Comm, start: int, end: int,
+                      per_point: int) -> tuple[PETSc.SF, np.ndarray]:
     """A star forest over per-point value arrays: the points [start, end) of a stratum carry
     ``per_point`` values each, stored point by point from index 0 (point p at (p - start) *
     per_point). Leaves: the ghost points' values; roots: their owners' (found by
@@ -45,7 +55,7 @@ def value_star_forest(points, comm, start: int, end: int, per_point: int):
 class GhostExchange:
     """Refreshes the ghost rows of a (nnodes, 2) array owned by a :class:`~pfdem.solver.model.Model`."""
 
-    def __init__(self, model, comm):
+    def __init__(self, model: Model, comm: MPI.Comm):
         self.comm = comm
         self.active = comm.size > 1
         if not self.active:

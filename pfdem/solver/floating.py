@@ -24,6 +24,10 @@ from __future__ import annotations
 
 import contextlib
 import platform
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from collections.abc import Iterator
 
 X86 = platform.machine().lower() in ("x86_64", "amd64")
 FTZ_DAZ = 0x8040
@@ -74,7 +78,7 @@ def flushing() -> bool:
 
 
 @contextlib.contextmanager
-def flushed_subnormals(enabled: bool = True):
+def flushed_subnormals(enabled: bool = True) -> Iterator[bool]:
     """Run the block with FTZ and DAZ set (x86-64), restoring the register after; yields
     whether the flush applies."""
     if not (enabled and X86):

@@ -13,12 +13,18 @@ with (c, s) = (cos, sin) of the gauge's polar angle.
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 from mpi4py import MPI
 
 from pfdem.errors import PfdemError
 from pfdem.mesh.topology import point_in_triangles
+
+if TYPE_CHECKING:
+    from pfdem.partition import Partition
+    from pfdem.scene.schema import Scene
+    from pfdem.solver.model import Model
 
 #: The columns of a gauge row after its name, as gauges.csv has them.
 COLUMNS = ("x", "y", "ux", "uy", "vx", "vy", "sxx", "syy", "sxy", "srr", "stt")
@@ -27,7 +33,7 @@ COLUMNS = ("x", "y", "ux", "uy", "vx", "vy", "sxx", "syy", "sxy", "srr", "stt")
 class Gauges:
     """The gauges of one rank: which owned cell holds each, and their rows (collective)."""
 
-    def __init__(self, scene, model, part, comm):
+    def __init__(self, scene: Scene, model: Model, part: Partition, comm: MPI.Comm):
         self.scene, self.model, self.comm = scene, model, comm
         self.held = []
         cells = model.owned_cells

@@ -25,18 +25,29 @@ cells and edges of :attr:`Model.computed` (all, or the active set's).
 from __future__ import annotations
 
 import time
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from pfdem.laws.elasticity import (corotational_strain, cst_gradients, cst_strain, lame,
-                                   plane_strain_stress, rotate_stress)
+from pfdem.laws.elasticity import (
+    corotational_strain,
+    cst_gradients,
+    cst_strain,
+    lame,
+    plane_strain_stress,
+    rotate_stress,
+)
 from pfdem.solver.active import ComputeSet
 from pfdem.solver.borehole import BoreholeWall
 from pfdem.solver.edges import CohesiveEdges
 from pfdem.solver.kernels import bulk, integrate
 
+if TYPE_CHECKING:
+    from pfdem.partition import Partition
+    from pfdem.scene.schema import Scene
 
-def cell_materials(scene, part):
+
+def cell_materials(scene: Scene, part: Partition) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Young's modulus, Poisson ratio and density of every local cell.
 
     ``homogeneous``: the area-fraction-weighted means of the minerals' E, nu and rho.
@@ -55,7 +66,7 @@ def cell_materials(scene, part):
 class Model:
     """Arrays and force passes of one rank; see the module docstring for the layout."""
 
-    def __init__(self, scene, part):
+    def __init__(self, scene: Scene, part: Partition):
         self.scene, self.part = scene, part
         #: Seconds spent in the force kernels (the speed benchmark's split of a step).
         self.clock = {"bulk": 0.0, "cohesive": 0.0}
@@ -100,7 +111,7 @@ class Model:
         return self.cell_nodes[cells, self.local_vertex(cells, vertex)]
 
     # ------------------------------------------------------------------ passes
-    def internal_forces(self, u: np.ndarray, f: np.ndarray):
+    def internal_forces(self, u: np.ndarray, f: np.ndarray) -> tuple[float, int, int]:
         """Set f to the bulk and cohesive forces at displacements u on the nodes this rank advances
         (compiled kernels) and update the damage; only the computed cells and edges are, the others
         being at rest (their forces are zero). Returns the energy dissipated by this step's damage
@@ -121,7 +132,7 @@ class Model:
         self.clock["bulk"] += time.perf_counter() - t1
         return out
 
-    def edge_pass(self, u: np.ndarray):
+    def edge_pass(self, u: np.ndarray) -> tuple[float, int, int]:
         """The cohesive edge pass alone (intrinsic mesh): damage and per-point forces at u; returns
         what :meth:`internal_forces` returns."""
         t0 = time.perf_counter()
@@ -129,7 +140,8 @@ class Model:
         self.clock["cohesive"] += time.perf_counter() - t0
         return out
 
-    def step_cells(self, u, v_half, v_now, inv_mass, has_extra, extra, dt: float, write_v: bool, drift: bool) -> None:
+    def step_cells(self, u: np.ndarray, v_half: np.ndarray, v_now: np.ndarray, inv_mass: np.ndarray,
+                   has_extra: np.ndarray, extra: np.ndarray, dt: float, write_v: bool, drift: bool) -> None:
         """After :meth:`edge_pass`: the cell pass fused with the kick and (if ``drift``) the next
         drift of the computed cells' nodes (:func:`pfdem.solver.kernels.integrate.cell_step`);
         ``extra`` holds the contact and wall forces of the cells flagged in ``has_extra`` and is
@@ -171,7 +183,7 @@ class Model:
         adv = self.advanced
         return 0.5 * float(np.sum(self.mass[adv, None] * v[adv] ** 2))
 
-    def bulk_state(self, u: np.ndarray, cells: np.ndarray):
+    def bulk_state(self, u: np.ndarray, cells: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Strain, stress in the element frame and stress in x-y of the given cells
         (numpy: for energies, gauges and frames when due)."""
         nodes = self.cell_nodes[cells]
@@ -183,7 +195,7 @@ class Model:
         local = plane_strain_stress(strain, self.lam[cells], self.mu[cells])
         return strain, local, rotate_stress(local, theta)
 
-    def node_places(self, nodes: np.ndarray):
+    def node_places(self, nodes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Reference positions of the nodes and the centroids of their cells (for a vertex node
         of the continuous mesh, the node itself)."""
         if not self.intrinsic:

@@ -25,6 +25,15 @@ from __future__ import annotations
 
 import math
 import time
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from collections.abc import Callable
+
+    import numpy as np
+
+    from pfdem.solver.energy import Energies
+    from pfdem.solver.stepper import Simulation
 
 
 def next_time(t: float, every: float, dt: float) -> float:
@@ -43,7 +52,7 @@ class Every:
         self.each_step = every == 0 and zero_is_each_step
         self.next = every if every > 0 else math.inf
 
-    def due(self, state) -> bool:
+    def due(self, state: StepState) -> bool:
         """Whether the step of ``state`` is due; if it is, the next time is set from it."""
         hit = state.t >= self.next - 1e-12 * state.dt or self.each_step or state.last
         if hit:
@@ -57,8 +66,8 @@ class StepState:
     rank, the borehole's volume ratio and pressure, and the energies (reduced over all ranks
     once, when first asked for: a collective)."""
 
-    def __init__(self, sim, t: float, step: int, dt: float, last: bool, u, v, work: float, dissipated: float,
-                 volume_ratio: float, pressure: float, steps_left: int):
+    def __init__(self, sim: Simulation, t: float, step: int, dt: float, last: bool, u: np.ndarray, v: np.ndarray,
+                 work: float, dissipated: float, volume_ratio: float, pressure: float, steps_left: int):
         self.sim = sim
         self.t, self.step, self.dt, self.last = t, step, dt, last
         self.u, self.v = u, v
@@ -67,7 +76,7 @@ class StepState:
         self.steps_left = steps_left
         self._energies = None
 
-    def energies(self):
+    def energies(self) -> Energies:
         """The global :class:`~pfdem.solver.energy.Energies` now (collective, computed once)."""
         if self._energies is None:
             self._energies = self.sim.energies(self)
@@ -90,7 +99,7 @@ class Monitor:
     def __call__(self, state: StepState) -> None:
         raise NotImplementedError
 
-    def finish(self, sim) -> None:
+    def finish(self, sim: Simulation) -> None:
         """After the last step (not after an error)."""
 
     def figures(self) -> dict:
@@ -108,7 +117,7 @@ class Progress(Monitor):
 
     reads_fields = False
 
-    def __init__(self, say, t_end: float, interval: float = 2.0):
+    def __init__(self, say: Callable[..., None], t_end: float, interval: float = 2.0):
         self.say, self.t_end, self.interval = say, t_end, interval
         self.t_start = self.last_report = time.perf_counter()
 
@@ -130,7 +139,7 @@ class Probe(Monitor):
     """``fn(state)`` at the histories' times (``output.history_every``): for programmatic use, as
     the verification tests watch a run."""
 
-    def __init__(self, fn, every: float):
+    def __init__(self, fn: Callable, every: float):
         self.fn = fn
         self.schedule = Every(every, zero_is_each_step=True)
 

@@ -5,15 +5,21 @@ Every contact cell (a triangle with a free edge) is entered into the bins its bo
 box, grown by the search margin, overlaps; each free node then looks only at the cells
 of its own bin. The bin size is the mean grown box (a box covers a few bins; the bins
 stay about one cell each on a graded mesh). A pair (node, cell) is a candidate when the
-node lies in the grown box of a cell other than its own. The list stays complete while no node has moved more than half the
+node lies in the grown box of a cell other than its own. The list stays complete while no node has
+moved more than half the
 margin since it was built (two objects approach by at most twice that), so it is
 rebuilt only then, or when the set of free edges changes.
 """
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 from numba import njit
+
+if TYPE_CHECKING:
+    from collections.abc import Sequence
 
 
 @njit(cache=True)
@@ -30,7 +36,8 @@ def _boxes(x, cell_list, cell_nodes, margin):
 
 
 @njit(cache=True)
-def candidate_pairs(x, node_list, node_cell, cell_list, cell_nodes, margin):
+def candidate_pairs(x: np.ndarray, node_list: np.ndarray, node_cell: np.ndarray, cell_list: np.ndarray,
+                    cell_nodes: np.ndarray, margin: float) -> tuple[np.ndarray, np.ndarray]:
     """Candidate (node, cell) pairs as two arrays of entries into node_list and cell_list."""
     nc, nn = len(cell_list), len(node_list)
     if nc == 0 or nn == 0:
@@ -84,7 +91,8 @@ def candidate_pairs(x, node_list, node_cell, cell_list, cell_nodes, margin):
 
 
 @njit(cache=True)
-def reaching(x, cell_nodes, lo, hi, margin):
+def reaching(x: np.ndarray, cell_nodes: np.ndarray, lo: Sequence[float], hi: Sequence[float],
+             margin: float) -> tuple[np.ndarray, np.ndarray]:
     """For the points of the box [lo, hi]: the cells (rows of cell_nodes) whose box grown by
     ``margin`` meets it, and the nodes (rows of x) inside it grown by ``margin``. The cells'
     boxes are :func:`candidate_pairs`' own (:func:`_boxes`), so that no candidate of a point
@@ -107,7 +115,7 @@ def reaching(x, cell_nodes, lo, hi, margin):
 
 
 @njit(cache=True)
-def positions(X, u, cell_nodes, cells):
+def positions(X: np.ndarray, u: np.ndarray, cell_nodes: np.ndarray, cells: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The nodes of these cells, in order, and their current positions X + u."""
     nodes = np.empty(3 * len(cells), np.int64)
     x = np.empty((3 * len(cells), 2))
@@ -121,7 +129,7 @@ def positions(X, u, cell_nodes, cells):
 
 
 @njit(cache=True)
-def largest_move(u, u_built, nodes, moved):
+def largest_move(u: np.ndarray, u_built: np.ndarray, nodes: np.ndarray, moved: np.ndarray) -> float:
     """max |u[nodes[k]] - u_built[k]|: how far any of the nodes moved since the last build.
     ``nodes`` holds the three nodes of each cell in turn (node 3c + i of cell c, a mesh with a
     node per cell corner); each cell's own largest move is left in ``moved[c]``, which is 0
@@ -141,7 +149,8 @@ def largest_move(u, u_built, nodes, moved):
     return np.sqrt(worst)
 
 
-def brute_force_pairs(x, node_list, node_cell, cell_list, cell_nodes, margin):
+def brute_force_pairs(x: np.ndarray, node_list: np.ndarray, node_cell: np.ndarray, cell_list: np.ndarray,
+                      cell_nodes: np.ndarray, margin: float) -> tuple[np.ndarray, np.ndarray]:
     """The same candidate set by testing every pair (numpy; the reference the tests compare with)."""
     xy = x[cell_nodes[cell_list]]
     lo, hi = xy.min(1) - margin, xy.max(1) + margin

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import math
 import time
+from typing import TYPE_CHECKING
 
 import numpy as np
 from mpi4py import MPI
@@ -42,6 +43,12 @@ from pfdem.solver.model import Model
 from pfdem.solver.monitors import Monitor, StepState
 from pfdem.solver.stability import Stability
 
+if TYPE_CHECKING:
+    from collections.abc import Callable
+
+    from pfdem.partition import Partition
+    from pfdem.scene.schema import Scene
+
 
 class Simulation:
     """One run: the model, contact, load and stable step, advanced from 0 to t_end.
@@ -58,7 +65,8 @@ class Simulation:
     #: damping, no body force); False keeps the separate passes (the tests compare the two).
     fuse_cell_pass = True
 
-    def __init__(self, scene, part, comm, initial_velocity=None, body_acceleration=None):
+    def __init__(self, scene: Scene, part: Partition, comm: MPI.Comm, initial_velocity: Callable | None = None,
+                 body_acceleration: Callable | None = None):
         self.scene, self.part, self.comm = scene, part, comm
         self.model = Model(scene, part)
         #: Seconds per phase of the time loop, summed over the steps (summary.json "timing"); the
@@ -96,7 +104,8 @@ class Simulation:
         self.stepping_time = 0.0
 
     # ---------------------------------------------------------------- forces
-    def forces(self, u, t, volume_ratio, fused=False):
+    def forces(self, u: np.ndarray, t: float, volume_ratio: float,
+               fused: bool = False) -> tuple[np.ndarray | None, np.ndarray, float, float]:
         """Internal (bulk + cohesive + contact) and external (borehole pressure, body force)
         nodal forces at time t, the pressure, and the energy dissipated by the damage growth
         and the friction they caused. Releases the edges that broke open to contact.
@@ -142,7 +151,7 @@ class Simulation:
         clock["load"] += time.perf_counter() - t0
         return f_int, wall, p, dissipated
 
-    def update_contact(self, u, *needs) -> None:
+    def update_contact(self, u: np.ndarray, *needs) -> None:
         """Contact's candidate list, kept current; a new list's cells join the active set.
         ``needs``: the search decisions of :meth:`step_reduction` (none: this rank's own)."""
         before = self.contact.version
@@ -150,7 +159,8 @@ class Simulation:
         if self.active.on and self.contact.version != before:
             self.active.sources(np.concatenate([self.contact.pair_a, self.contact.pair_b]))
 
-    def step_reduction(self, u, contact_needs=None):
+    def step_reduction(self, u: np.ndarray,
+                       contact_needs: tuple[bool, bool] | None = None) -> tuple[float, tuple[bool, bool] | None]:
         """The step's one reduction: the borehole's area (with a JWL load) and contact's two
         search decisions (rebuild, exchange the masks: each rank's, or-ed), in one Allreduce of
         three int64. The area is summed exactly: each wall edge's term in units of area_unit as

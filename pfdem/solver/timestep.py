@@ -13,9 +13,15 @@ the start; an adaptive one (``solver.time_step = "adaptive"``) re-estimates the 
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 from mpi4py import MPI
+
+if TYPE_CHECKING:
+    from pfdem.scene.schema import Scene
+    from pfdem.solver.contact import Contact
+    from pfdem.solver.model import Model
 
 #: Steps between re-estimates of an adaptive step (and at the step contact starts).
 RESTEP_EVERY = 100
@@ -24,7 +30,7 @@ RESTEP_EVERY = 100
 class StableStep:
     """The step of a run: its first estimate, and its changes when adaptive."""
 
-    def __init__(self, scene, model, contact, comm):
+    def __init__(self, scene: Scene, model: Model, contact: Contact, comm: MPI.Comm):
         self.scene, self.model, self.contact, self.comm = scene, model, contact, comm
         self.adaptive = scene.solver.time_step == "adaptive"
         self.omega_max = self.bound_omega(contact.enabled and (contact.on or not self.adaptive))
@@ -51,7 +57,7 @@ class StableStep:
         xi = 0.5 * self.beta * omega
         return 2.0 / omega * (math.sqrt(1.0 + xi * xi) - xi)
 
-    def restep(self, t: float, adv: np.ndarray, v_half: np.ndarray, v_now: np.ndarray):
+    def restep(self, t: float, adv: np.ndarray, v_half: np.ndarray, v_now: np.ndarray) -> tuple[float, int] | None:
         """Adaptive step: the step that keeps cfl of the stable step now, rounded so that whole steps
         end at t_end. The half-step velocity is rescaled to the new step, v_{n+1/2} = v_n + dt' a_n / 2.
         Returns (dt, steps left) or None when the step stays (collective)."""

@@ -7,9 +7,14 @@ of each access. The helpers here are pure array operations, free of any law.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import llvmlite.binding as llvm
 import numpy as np
 from numba import njit
+
+if TYPE_CHECKING:
+    from collections.abc import Callable
 
 #: Compiled as numpy does (no ZeroDivisionError checks): every division in these kernels is by
 #: a quantity that the setup keeps nonzero (areas, lengths, strengths, masses).
@@ -23,7 +28,7 @@ U1 = np.uint64(1)
 U2 = np.uint64(2)
 
 
-def vectorised(signature):
+def vectorised(signature: str) -> Callable:
     """``njit(signature)`` compiled now, with LLVM allowed more run-time checks of a loop's index
     arithmetic than its default 16 (the 2 e + 1, 4 e + 3 of interleaved arrays need more; LLVM
     has had the option since 3.7), and the default restored at once, so that no other loop of
@@ -38,9 +43,7 @@ def vectorised(signature):
 
 
 @njit(**FAST)
-
-
-def select(index, mask):
+def select(index: np.ndarray, mask: np.ndarray) -> np.ndarray:
     """index[mask[index]] in one pass."""
     out = np.empty(len(index), index.dtype)
     k = 0
@@ -52,9 +55,7 @@ def select(index, mask):
 
 
 @njit(**FAST)
-
-
-def splice(a, pos, values):
+def splice(a: np.ndarray, pos: np.ndarray, values: np.ndarray) -> np.ndarray:
     """np.insert(a, pos, values) for a 1-D array and non-decreasing positions in [0, len(a)]
     (not checked; the callers' come from np.searchsorted of sorted keys): values[j] goes
     before a[pos[j]] (after the end for pos[j] = len(a)). The runs of a between the positions
@@ -73,9 +74,7 @@ def splice(a, pos, values):
 
 
 @njit(**FAST)
-
-
-def merge_sorted(a, a_key, b, b_key):
+def merge_sorted(a: np.ndarray, a_key: np.ndarray, b: np.ndarray, b_key: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Merge two lists ordered by their keys (a_key, b_key ascending) into one, with its keys;
     on equal keys b's entries come first. Each b entry is placed by binary search in a_key and
     the runs of a between them are block copies (b is the short list: what joins a long one)."""
@@ -84,9 +83,7 @@ def merge_sorted(a, a_key, b, b_key):
 
 
 @njit(**FAST)
-
-
-def corner_nodes(cells):
+def corner_nodes(cells: np.ndarray) -> np.ndarray:
     """The nodes 3c, 3c + 1, 3c + 2 of the given cells (a node per cell corner)."""
     out = np.empty(3 * len(cells), cells.dtype)
     for i in range(len(cells)):

@@ -7,10 +7,10 @@ from numba import njit
 
 from pfdem.solver.kernels.arrays import FAST
 
+
 @njit(**FAST)
-
-
-def wall_work(hole_nodes, counted, ext_old, ext, du):
+def wall_work(hole_nodes: np.ndarray, counted: np.ndarray, ext_old: np.ndarray, ext: np.ndarray,
+              du: np.ndarray) -> float:
     """The external work of one step on the wall, sum (F_n + F_{n+1})/2 . du over the counted
     (edge, node) entries, F the per-edge nodal forces of :func:`wall_pressure`."""
     work = 0.0
@@ -18,14 +18,14 @@ def wall_work(hole_nodes, counted, ext_old, ext, du):
         for j in range(2):
             if counted[e, j]:
                 n = hole_nodes[e, j]
-                work += 0.5 * ((ext_old[e, j, 0] + ext[e, j, 0]) * du[n, 0] + (ext_old[e, j, 1] + ext[e, j, 1]) * du[n, 1])
+                work += 0.5 * ((ext_old[e, j, 0] + ext[e, j, 0]) * du[n, 0] + (ext_old[e, j, 1] + ext[e, j, 1]) * du[n,
+                                                                                                                     1])
     return work
 
 
 @njit(**FAST)
-
-
-def hole_area_units(u, X, hole_nodes, counted, cx, cy, unit):
+def hole_area_units(u: np.ndarray, X: np.ndarray, hole_nodes: np.ndarray, counted: np.ndarray, cx: float, cy: float,
+                    unit: float) -> int:
     """The borehole area in integer units of ``unit``: sum over counted wall edges a->b of
     round(-1/2 (x_a y_b - x_b y_a) / unit), coordinates about the centre (an exact sum)."""
     total = 0
@@ -40,9 +40,8 @@ def hole_area_units(u, X, hole_nodes, counted, cx, cy, unit):
 
 
 @njit(**FAST)
-
-
-def wall_pressure(u, X, hole_nodes, p, f, ext):
+def wall_pressure(u: np.ndarray, X: np.ndarray, hole_nodes: np.ndarray, p: float, f: np.ndarray,
+                  ext: np.ndarray) -> None:
     """Pressure p normal to the current wall: each node of edge a->b gets -(p/2)(dy, -dx), added
     to f and kept per (edge, node) in ``ext`` for the work."""
     for e in range(hole_nodes.shape[0]):

@@ -14,10 +14,10 @@ from numba import njit
 
 from pfdem.solver.kernels.arrays import FAST
 
+
 @njit(inline="always", **FAST)
-
-
-def biot_strain(h00, h01, h10, h11, corotational):
+def biot_strain(h00: float, h01: float, h10: float, h11: float,
+                corotational: bool) -> tuple[float, float, float, float, float]:
     """The strain of a CST and its rotation (cos, sin) from its displacement gradient
     H = sum_i u_i (x) grad N_i, as [e_xx, e_yy, g_xy].
 
@@ -40,18 +40,15 @@ def biot_strain(h00, h01, h10, h11, corotational):
 
 
 @njit(inline="always", **FAST)
-
-
-def hooke(exx, eyy, gxy, lam, mu):
+def hooke(exx: float, eyy: float, gxy: float, lam: float, mu: float) -> tuple[float, float, float]:
     """Plane-strain stress [s_xx, s_yy, s_xy] of the strain [e_xx, e_yy, g_xy]."""
     m2 = lam + 2.0 * mu
     return m2 * exx + lam * eyy, lam * exx + m2 * eyy, mu * gxy
 
 
 @njit(inline="always", **FAST)
-
-
-def first_piola(h00, h01, h10, h11, lam, mu, corotational):
+def first_piola(h00: float, h01: float, h10: float, h11: float, lam: float, mu: float,
+                corotational: bool) -> tuple[float, float, float, float]:
     """First Piola stress P = R s of a CST, s = D e of its :func:`biot_strain` (the stress
     whose work is the strain energy of e for an isotropic law)."""
     cs, sn, exx, eyy, gxy = biot_strain(h00, h01, h10, h11, corotational)
@@ -60,9 +57,8 @@ def first_piola(h00, h01, h10, h11, lam, mu, corotational):
 
 
 @njit(**FAST)
-
-
-def strain_energy(u, cell_nodes, cells, grad, area, lam, mu, corotational):
+def strain_energy(u: np.ndarray, cell_nodes: np.ndarray, cells: np.ndarray, grad: np.ndarray, area: np.ndarray,
+                  lam: np.ndarray, mu: np.ndarray, corotational: bool) -> float:
     """U = sum over the listed cells of A s:e / 2, with the strain of :func:`biot_strain`."""
     total = 0.0
     for c in cells:
@@ -74,9 +70,7 @@ def strain_energy(u, cell_nodes, cells, grad, area, lam, mu, corotational):
 
 
 @njit(inline="always", **FAST)
-
-
-def gradient(u, n0, n1, n2, g):
+def gradient(u: np.ndarray, n0: int, n1: int, n2: int, g: np.ndarray) -> tuple[float, float, float, float]:
     """H = sum_i u_i (x) grad N_i of one cell with nodes n0, n1, n2 and (3, 2) gradients g."""
     h00 = h01 = h10 = h11 = 0.0
     for i, n in enumerate((n0, n1, n2)):
@@ -88,17 +82,14 @@ def gradient(u, n0, n1, n2, g):
 
 
 @njit(inline="always", **FAST)
-
-
-def resisting(a, p00, p01, p10, p11, g, i):
+def resisting(a: float, p00: float, p01: float, p10: float, p11: float, g: np.ndarray, i: int) -> tuple[float, float]:
     """A P grad N_i: the force a cell of area a and first Piola stress P exerts against node i."""
     return a * (p00 * g[i, 0] + p01 * g[i, 1]), a * (p10 * g[i, 0] + p11 * g[i, 1])
 
 
 @njit(**FAST)
-
-
-def bulk_forces(u, cell_nodes, cells, grad, area, lam, mu, corotational, f):
+def bulk_forces(u: np.ndarray, cell_nodes: np.ndarray, cells: np.ndarray, grad: np.ndarray, area: np.ndarray,
+                lam: np.ndarray, mu: np.ndarray, corotational: bool, f: np.ndarray) -> None:
     """f_i -= A P grad N_i for each listed cell (CST, plane strain, P from :func:`first_piola`),
     scattered into f: the kernel of a mesh whose cells share nodes (``interfaces.model = "none"``)
     and of the damping forces K v (``corotational`` False)."""
@@ -113,9 +104,8 @@ def bulk_forces(u, cell_nodes, cells, grad, area, lam, mu, corotational, f):
 
 
 @njit(**FAST)
-
-
-def stiffness_rows(cells, cell_nodes, grad, area, lam, mu, rows):
+def stiffness_rows(cells: np.ndarray, cell_nodes: np.ndarray, grad: np.ndarray, area: np.ndarray, lam: np.ndarray,
+                   mu: np.ndarray, rows: np.ndarray) -> None:
     """The Gershgorin row sums sum_j |K_ij| of each listed cell's CST stiffness K_e = A B^T D B
     (plane strain), per node and direction, added to ``rows`` (nnodes, 2) in the given order of
     the cells, without temporary per-cell matrices."""

@@ -19,10 +19,10 @@ from numba import njit
 from pfdem.laws.cohesive import beyond_strength, damage_from_ratio, initiation_ratio, normal_scalar, shear_scalar
 from pfdem.solver.kernels.arrays import FAST, U1, U2, vectorised
 
+
 @njit(**FAST)
-
-
-def cohesive_energy(dn, ds, damage, stiffness, length, owned):
+def cohesive_energy(dn: np.ndarray, ds: np.ndarray, damage: np.ndarray, stiffness: np.ndarray, length: np.ndarray,
+                    owned: np.ndarray) -> float:
     """Elastic energy held by the owned edges' springs: sum over their points of
     (t_n d_n + t_s d_s) / 2 * w, w = L / 2 (:func:`pfdem.laws.cohesive.stored_energy`)."""
     total = 0.0
@@ -37,9 +37,8 @@ def cohesive_energy(dn, ds, damage, stiffness, length, owned):
 
 
 @njit(inline="always", **FAST)
-
-
-def edge_share(n, slot, side, point_force, couple):
+def edge_share(n: int, slot: np.ndarray, side: np.ndarray, point_force: np.ndarray,
+               couple: np.ndarray) -> tuple[float, float]:
     """The cohesive force on node n: over its (at most two) integration points k = 2 e + p,
     side * T_k + (+1 at p = 0, -1 at p = 1) * Q_e, slot by slot (a fixed order on any rank)."""
     fx = fy = 0.0
@@ -60,8 +59,6 @@ SHORT_RUN = 16
 
 
 @njit(inline="always", **FAST)
-
-
 def _current_frame(length, nx, ny, tx, ty, hx, hy):
     """An edge's current frame from its reference one and h, half the change of its mid-line:
     m = L t_0 + h, t = m / |m|, n turned from t as n_0 from t_0. Returns (n, t, 1 / |m|)."""
@@ -74,8 +71,6 @@ def _current_frame(length, nx, ny, tx, ty, hx, hy):
 
 
 @njit(inline="always", **FAST)
-
-
 def _point_force(d_n, d_s, damage, kn, ks, w, nx, ny, tx, ty):
     """The force of a point of weight w on its A node: T = w (t_n n + t_s t)."""
     tn = normal_scalar(d_n, damage, kn) * w
@@ -84,8 +79,6 @@ def _point_force(d_n, d_s, damage, kn, ks, w, nx, ny, tx, ty):
 
 
 @njit(inline="always", **FAST)
-
-
 def _couple_share(d_n, d_s, damage, kn, ks, w):
     """A point's share of Q |m| in :func:`cohesive_forces`: w d_n d_s (K_s (1 - D) - K_n (1 - D [d_n > 0]))."""
     open_n = kn * (1.0 - damage) if d_n > 0.0 else kn
@@ -93,8 +86,6 @@ def _couple_share(d_n, d_s, damage, kn, ks, w):
 
 
 @njit(**FAST)
-
-
 def _edge_jumps(u, node_a, node_b, first, count, jump):
     """Rows of ``jump`` for edges first .. first + count - 1: the jumps u_B - u_A at the two points
     (x0, y0, x1, y1) and half the change of the mid-line, ((u_A + u_B)_1 - (u_A + u_B)_0) / 2 (x, y)."""
@@ -122,7 +113,8 @@ def _elastic_edges(first, count, normal, tangent, length, current_frame, stiffne
     jx1, jy1 hold the previous separations (d_n, d_s at points 0 and 1) and ``hard[j]`` says
     whether the edge needs the damage path: beyond strength at a point
     (:func:`pfdem.laws.cohesive.beyond_strength`) or fully damaged. ``strengths`` are the
-    (t_n0, t_s0) of law rows 0 and 1 (of a table of one or two rows), picked by ``law[e]`` (a read from the table through
+    (t_n0, t_s0) of law rows 0 and 1 (of a table of one or two rows), picked by ``law[e]`` (a read from
+    the table through
     law[e] would stop the vectorisation: its bounds are unknown). ``normal``, ``tangent``,
     ``stiffness``, ``point_force`` and ``couple`` are flat (C-order) views: one straight loop
     over unit- and fixed-stride arrays, which the compiler vectorises."""
@@ -163,10 +155,11 @@ def _elastic_edges(first, count, normal, tangent, length, current_frame, stiffne
 
 
 @njit(**FAST)
-
-
-def cohesive_forces(u, active, node_a, node_b, normal, tangent, length, current_frame, stiffness, law, table,
-                    damage, dn, ds, owned, init_mode, point_force, couple, events):
+def cohesive_forces(u: np.ndarray, active: np.ndarray, node_a: np.ndarray, node_b: np.ndarray, normal: np.ndarray,
+                    tangent: np.ndarray, length: np.ndarray, current_frame: bool, stiffness: np.ndarray,
+                    law: np.ndarray, table: np.ndarray, damage: np.ndarray, dn: np.ndarray, ds: np.ndarray,
+                    owned: np.ndarray, init_mode: np.ndarray, point_force: np.ndarray, couple: np.ndarray,
+                    events: np.ndarray) -> tuple[float, int, int]:
     """Damage update and forces of the listed cohesive edges, left per integration point.
 
     Points at the two end nodes (p = 0, 1), weight w = L / 2; d = u_B - u_A, d_n = d.n,
@@ -300,9 +293,8 @@ def cohesive_forces(u, active, node_a, node_b, normal, tangent, length, current_
 
 
 @njit(**FAST)
-
-
-def spring_rows(edges, node_a, node_b, normal, tangent, length, stiffness, springs):
+def spring_rows(edges: np.ndarray, node_a: np.ndarray, node_b: np.ndarray, normal: np.ndarray, tangent: np.ndarray,
+                length: np.ndarray, stiffness: np.ndarray, springs: np.ndarray) -> None:
     """The Gershgorin row sums of each listed cohesive edge's two point springs
     k = w (K_n n n^T + K_s t t^T) between its A and B nodes (row sum 2 |k| on each), w = L / 2,
     added to ``springs`` (nnodes, 2). A node has at most two points, so its entry is the same

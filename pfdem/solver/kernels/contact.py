@@ -11,9 +11,8 @@ from numba import njit
 from pfdem.laws.contact import barycentric, counterclockwise, friction_force, pair_geometry
 from pfdem.solver.kernels.arrays import FAST
 
+
 @njit(inline="always", **FAST)
-
-
 def _clearance(gap, reach, slack):
     """The clearance of a pair found apart by ``gap`` when its cells had moved ``reach``:
     g - r - slack, the moves the two cells may add before they can touch; raised to 0 when they
@@ -23,10 +22,11 @@ def _clearance(gap, reach, slack):
 
 
 @njit(**FAST)
-
-
-def contact_forces(u, X, du, pair_a, pair_b, pair_bond, bond_active, pair_kappa, cell_nodes, advanced, counted,
-                   trusted, mass, mu, dt, moved, clearance, slack, f):
+def contact_forces(u: np.ndarray, X: np.ndarray, du: np.ndarray, pair_a: np.ndarray, pair_b: np.ndarray,
+                   pair_bond: np.ndarray, bond_active: np.ndarray, pair_kappa: np.ndarray, cell_nodes: np.ndarray,
+                   advanced: np.ndarray, counted: np.ndarray, trusted: np.ndarray, mass: np.ndarray, mu: float,
+                   dt: float, moved: np.ndarray, clearance: np.ndarray, slack: float,
+                   f: np.ndarray) -> tuple[float, float, int, int, int]:
     """Overlap-area penalty contact between triangles (the equations of
     :mod:`pfdem.laws.contact`): each candidate pair of cells not joined by a cohesive edge
     still in the cohesive kernel (``pair_bond``) has the energy W = kappa A^2 / 2 of its

@@ -10,13 +10,14 @@ import numpy as np
 from numba import njit
 
 from pfdem.solver.kernels.arrays import FAST, U1, U2
-from pfdem.solver.kernels.bulk import gradient, resisting, first_piola
+from pfdem.solver.kernels.bulk import first_piola, gradient, resisting
 from pfdem.solver.kernels.cohesive import edge_share
 
+
 @njit(**FAST)
-
-
-def cell_forces(u, cells, grad, area, lam, mu, corotational, slot, side, point_force, couple, f):
+def cell_forces(u: np.ndarray, cells: np.ndarray, grad: np.ndarray, area: np.ndarray, lam: np.ndarray, mu: np.ndarray,
+                corotational: bool, slot: np.ndarray, side: np.ndarray, point_force: np.ndarray, couple: np.ndarray,
+                f: np.ndarray) -> None:
     """Internal force of every node of the listed cells of a mesh with a node per cell corner
     (node 3c + i): f = -A P grad N_i (the bulk, :func:`first_piola`) plus the forces of its
     cohesive integration points (:func:`cohesive_forces` leaves them per point). Each node
@@ -35,10 +36,10 @@ def cell_forces(u, cells, grad, area, lam, mu, corotational, slot, side, point_f
 
 
 @njit(**FAST)
-
-
-def cell_step(u, v_half, v_now, inv_mass, cells, grad, area, lam, mu, corotational, slot, side, point_force,
-              couple, has_extra, extra, dt, write_v, drift):
+def cell_step(u: np.ndarray, v_half: np.ndarray, v_now: np.ndarray, inv_mass: np.ndarray, cells: np.ndarray,
+              grad: np.ndarray, area: np.ndarray, lam: np.ndarray, mu: np.ndarray, corotational: bool, slot: np.ndarray,
+              side: np.ndarray, point_force: np.ndarray, couple: np.ndarray, has_extra: np.ndarray, extra: np.ndarray,
+              dt: float, write_v: bool, drift: bool) -> None:
     """:func:`cell_forces` fused with the kick and the drift of each cell's own nodes (a node per
     cell corner): f = -A P grad N_i + the cohesive point forces (+ ``extra[n]``, the contact and
     wall forces, on the cells flagged in ``has_extra``, which this pass reads and zeroes), then
@@ -76,9 +77,7 @@ def cell_step(u, v_half, v_now, inv_mass, cells, grad, area, lam, mu, corotation
 
 
 @njit(**FAST)
-
-
-def drift(nodes, u, v_half, du, dt):
+def drift(nodes: np.ndarray, u: np.ndarray, v_half: np.ndarray, du: np.ndarray, dt: float) -> None:
     """du = dt v_{n+1/2},  u_{n+1} = u_n + du  on the advanced nodes."""
     for i in nodes:
         for d in range(2):
@@ -87,9 +86,8 @@ def drift(nodes, u, v_half, du, dt):
 
 
 @njit(**FAST)
-
-
-def kick(nodes, f, inv_mass, v_half, v_now, dt):
+def kick(nodes: np.ndarray, f: np.ndarray, inv_mass: np.ndarray, v_half: np.ndarray, v_now: np.ndarray,
+         dt: float) -> None:
     """a = f / m,  v_{n+1} = v_{n+1/2} + dt/2 a,  v_{n+3/2} = v_{n+1/2} + dt a  (f: every force on the node)."""
     for i in nodes:
         for d in range(2):
