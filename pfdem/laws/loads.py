@@ -7,7 +7,7 @@ current borehole area over its initial area.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
@@ -17,9 +17,24 @@ from pfdem.laws.jwl import isentrope, jwl_pressure
 if TYPE_CHECKING:
     from collections.abc import Callable
 
-    from pfdem.scene.schema import Explosive
-
 LOADS: dict[str, type] = {}
+
+
+class Explosive(Protocol):
+    """The explosive's parameters a load reads (the scene's ``[explosive]`` table, SI units)."""
+
+    load: str
+    A: float
+    B: float
+    R1: float
+    R2: float
+    omega: float
+    E0: float
+    initial_pressure: float
+    rise_time: float
+    peak_pressure: float
+    decay_time: float
+    file: str
 
 
 def register(name: str) -> Callable[[type], type]:

@@ -51,7 +51,8 @@ class Summary(Monitor):
     def due(self, state: StepState) -> bool:
         return False
 
-    def finish(self, sim: Simulation) -> None:
+    def finish(self) -> None:
+        sim = self.sim
         comm = sim.comm
         run = sim.figures()
         parts = {}

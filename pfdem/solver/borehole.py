@@ -20,30 +20,30 @@ if TYPE_CHECKING:
     from collections.abc import Sequence
 
     from pfdem.partition import Partition
-    from pfdem.solver.model import Model
+    from pfdem.solver.nodes import Nodes
 
 
 class BoreholeWall:
     """The wall edges of one rank and their pressure, work and area (module docstring)."""
 
-    def __init__(self, part: Partition, model: Model):
+    def __init__(self, part: Partition, nodes: Nodes):
         hole = np.flatnonzero(part.edge_kind == BOREHOLE)
         cells, here = part.local_cells(part.edge_cells[hole, 0])
         hole, cells = hole[here], cells[here]
         order = np.argsort(part.edge_id[hole], kind="stable")
         hole, cells = hole[order], cells[order]
-        ka = model.local_vertex(cells, part.edge_vertices[hole, 0])
-        kb = model.local_vertex(cells, part.edge_vertices[hole, 1])
+        ka = nodes.local_vertex(cells, part.edge_vertices[hole, 0])
+        kb = nodes.local_vertex(cells, part.edge_vertices[hole, 1])
         ccw = (kb - ka) % 3 == 1
         first = np.where(ccw, ka, kb)
         second = np.where(ccw, kb, ka)
-        wall = np.stack([model.cell_nodes[cells, first], model.cell_nodes[cells, second]], axis=1)
+        wall = np.stack([nodes.cell_nodes[cells, first], nodes.cell_nodes[cells, second]], axis=1)
         counted = part.owned[cells]
-        loads = counted if model.intrinsic else np.ones(len(cells), bool)
-        self.X = model.X
-        self.cell_nodes = model.cell_nodes
+        loads = counted if nodes.intrinsic else np.ones(len(cells), bool)
+        self.X = nodes.X
+        self.cell_nodes = nodes.cell_nodes
         self.nodes = wall[loads]
-        self.counted = model.is_advanced[self.nodes]  # whose work this rank counts
+        self.counted = nodes.is_advanced[self.nodes]  # whose work this rank counts
         # The gas volume is the polygon through the wall nodes: the wall edges a->b and, once the
         # wall has cracked, the gaps from each edge's b to the next edge's a (of zero length while
         # the wall is intact). The next edge is the one whose a sits at b's vertex; its cell shares

@@ -1,7 +1,7 @@
 """The cohesive edges of one rank: their geometry, penalties, law rows, damage state and figures.
 
 Every interior edge of the mesh (intragranular or grain boundary) ties the nodes of its two
-cells (a node per cell corner, :class:`pfdem.solver.model.Model`) through two integration
+cells (a node per cell corner, :class:`pfdem.solver.nodes.Nodes`) through two integration
 points at its end nodes (Newton-Cotes/Lobatto): point 0 at vertex p, point 1 at vertex q,
 weight w = L / 2. The point k = 2 e + p acts with +T_k on node_a[e, p] (cell a) and -T_k on
 node_b[e, p] (cell b); the normal n points from cell a towards cell b.
@@ -31,7 +31,7 @@ if TYPE_CHECKING:
 
     from pfdem.partition import Partition
     from pfdem.scene.schema import Geometry, Scene
-    from pfdem.solver.model import Model
+    from pfdem.solver.nodes import Nodes
 
 #: The kinds of cohesive edge, as the law table's rows and summary.json's names.
 KINDS = ((INTRAGRANULAR, "intragranular"), (GRAIN_BOUNDARY, "grain_boundary"))
@@ -66,9 +66,9 @@ def cohesive_slots(node_a: np.ndarray, node_b: np.ndarray, edge_id: np.ndarray,
 class CohesiveEdges:
     """The cohesive edges of one rank (none for a continuous mesh); see the module docstring."""
 
-    def __init__(self, scene: Scene, part: Partition, model: Model, present: bool):
-        """``model``: the rank's :class:`~pfdem.solver.model.Model` (its nodes, materials and
-        cells); ``present``: whether the mesh has cohesive edges at all (intrinsic interfaces)."""
+    def __init__(self, scene: Scene, part: Partition, nodes: Nodes, youngs_modulus: np.ndarray, present: bool):
+        """``nodes``: the rank's node layout; ``youngs_modulus``: of every local cell; ``present``:
+        whether the mesh has cohesive edges at all (intrinsic interfaces)."""
         # Without cohesive edges (a continuous mesh) every array is empty, as the kernels take them.
         inner = np.flatnonzero(np.isin(part.edge_kind, (INTRAGRANULAR, GRAIN_BOUNDARY)) & present)
         cells, found = part.local_cells(part.edge_cells[inner])
@@ -87,9 +87,9 @@ class CohesiveEdges:
         vp, vq = part.edge_vertices[edges, 0], part.edge_vertices[edges, 1]
         self.cells = np.stack([ca, cb], axis=1)
         self.vertices = np.stack([vp, vq], axis=1)
-        self.node_a = np.stack([model.node_of(ca, vp), model.node_of(ca, vq)], axis=1)
-        self.node_b = np.stack([model.node_of(cb, vp), model.node_of(cb, vq)], axis=1)
-        xp, xq = model.X[self.node_a[:, 0]], model.X[self.node_a[:, 1]]
+        self.node_a = np.stack([nodes.node_of(ca, vp), nodes.node_of(ca, vq)], axis=1)
+        self.node_b = np.stack([nodes.node_of(cb, vp), nodes.node_of(cb, vq)], axis=1)
+        xp, xq = nodes.X[self.node_a[:, 0]], nodes.X[self.node_a[:, 1]]
         self.length = np.linalg.norm(xq - xp, axis=1)
         t = (xq - xp) / self.length[:, None]
         n = np.stack([t[:, 1], -t[:, 0]], axis=1)
@@ -97,9 +97,9 @@ class CohesiveEdges:
         n[~towards_b] *= -1
         self.tangent, self.normal = t, n
         self.mid = 0.5 * (xp + xq)
-        self.X = model.X  # the nodes' reference positions (the zones read the edges' end points)
+        self.X = nodes.X  # the nodes' reference positions (the zones read the edges' end points)
         self.count = len(edges)
-        self._parameters(scene.interfaces, np.minimum(model.E[ca], model.E[cb]))
+        self._parameters(scene.interfaces, np.minimum(youngs_modulus[ca], youngs_modulus[cb]))
         # State per integration point (2 per edge: k = 2 e + p).
         self.damage = np.zeros(2 * self.count)
         self.dn = np.zeros(2 * self.count)  # separations at the last force evaluation
@@ -109,7 +109,7 @@ class CohesiveEdges:
         self.events = np.zeros((2, self.count), np.int64)  # edges that became full / can leave, per call
         self.couple = np.zeros((self.count, 2))  # the frame's couple +Q n / 2 (see kernels.cohesive_forces)
         # The per-node slots only where a node is a cell's corner (a continuous mesh has none).
-        self.slot, self.side = cohesive_slots(self.node_a, self.node_b, self.id, model.nnodes if present else 0)
+        self.slot, self.side = cohesive_slots(self.node_a, self.node_b, self.id, nodes.count if present else 0)
         #: Edges still in the cohesive kernel, in storage order (their first cell's); released
         #: edges (see release) leave it.
         self.in_kernel = np.arange(self.count, dtype=np.int64)

@@ -37,10 +37,11 @@ from pfdem.laws.elasticity import (
     plane_strain_stress,
     rotate_stress,
 )
-from pfdem.solver.active import ComputeSet
 from pfdem.solver.borehole import BoreholeWall
+from pfdem.solver.computed import ComputeSet
 from pfdem.solver.edges import CohesiveEdges
 from pfdem.solver.kernels import bulk, integrate
+from pfdem.solver.nodes import Nodes
 
 if TYPE_CHECKING:
     from pfdem.partition import Partition
@@ -72,43 +73,17 @@ class Model:
         self.clock = {"bulk": 0.0, "cohesive": 0.0}
         self.intrinsic = scene.interfaces.model == "intrinsic"
         self.corotational = scene.solver.kinematics == "corotational"
-        ncell = len(part.cell_id)
         self.owned_cells = np.flatnonzero(part.owned)
         self.E, self.nu, self.rho = cell_materials(scene, part)
         self.lam, self.mu = lame(self.E, self.nu)
         self.area, self.grad = cst_gradients(part.cell_xy)
-        if self.intrinsic:
-            self.cell_nodes = np.arange(3 * ncell).reshape(ncell, 3)
-            self.X = part.cell_xy.reshape(-1, 2).copy()
-            self.bulk_cells = self.owned_cells
-            self.advanced = self.cell_nodes[self.owned_cells].ravel()
-        else:
-            order = np.argsort(part.vertex_id)
-            self.cell_nodes = order[np.searchsorted(part.vertex_id, part.cell_vertices, sorter=order)]
-            self.X = part.vertex_xy.copy()
-            self.bulk_cells = np.argsort(part.cell_id, kind="stable")  # serial order: rank-independent sums
-            self.advanced = np.flatnonzero(part.vertex_owned)
-        #: The same as a mask over the local nodes.
-        self.is_advanced = np.zeros(len(self.X), bool)
-        self.is_advanced[self.advanced] = True
-        self.nnodes = len(self.X)
-        self.mass = np.bincount(self.cell_nodes[self.bulk_cells].ravel(),
-                                np.repeat(self.rho[self.bulk_cells] * self.area[self.bulk_cells] / 3, 3),
-                                minlength=self.nnodes)
-        #: Each cell's position in bulk_cells (-1: not computed here, a ghost).
-        self.cell_rank = np.full(ncell, -1, np.int32)
-        self.cell_rank[self.bulk_cells] = np.arange(len(self.bulk_cells))
-        self.edges = CohesiveEdges(scene, part, self, self.intrinsic)
-        self.wall = BoreholeWall(part, self)
-        self.computed = ComputeSet(self)
-
-    def local_vertex(self, cells: np.ndarray, vertex: np.ndarray) -> np.ndarray:
-        """Which of its three vertices (0, 1, 2) each cell has at the given serial vertex."""
-        return np.argmax(self.part.cell_vertices[cells] == vertex[:, None], axis=1)
-
-    def node_of(self, cells: np.ndarray, vertex: np.ndarray) -> np.ndarray:
-        """The node of each cell at the given serial vertex."""
-        return self.cell_nodes[cells, self.local_vertex(cells, vertex)]
+        self.nodes = nodes = Nodes(part, self.intrinsic, self.rho, self.area)
+        # The node layout's arrays, as the passes and the other components read them.
+        self.cell_nodes, self.X, self.mass, self.nnodes = nodes.cell_nodes, nodes.X, nodes.mass, nodes.count
+        self.bulk_cells, self.advanced, self.is_advanced = nodes.bulk_cells, nodes.advanced, nodes.is_advanced
+        self.edges = CohesiveEdges(scene, part, nodes, self.E, self.intrinsic)
+        self.wall = BoreholeWall(part, nodes)
+        self.computed = ComputeSet(nodes, self.edges)
 
     # ------------------------------------------------------------------ passes
     def internal_forces(self, u: np.ndarray, f: np.ndarray) -> tuple[float, int, int]:

@@ -12,7 +12,7 @@ step it asks every monitor whether it is due and calls those that are with a
 - ``writes``: whether it writes output (the stability check runs before it at the same
   step, so that no unstable number reaches a file);
 - ``start(state)`` at t = 0 (before the first step), ``__call__(state)`` when due,
-  ``finish(sim)`` after the last step, ``figures()`` its share of ``summary.json``
+  ``finish()`` after the last step, ``figures()`` its share of ``summary.json``
   (collective) and ``close()`` at the end, also after an error (files written so far stay
   readable).
 
@@ -25,15 +25,36 @@ from __future__ import annotations
 
 import math
 import time
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Protocol
 
 if TYPE_CHECKING:
     from collections.abc import Callable
 
     import numpy as np
+    from mpi4py import MPI
 
+    from pfdem.partition import Partition
+    from pfdem.scene.schema import Scene
+    from pfdem.solver.contact import Contact
     from pfdem.solver.energy import Energies
-    from pfdem.solver.stepper import Simulation
+    from pfdem.solver.model import Model
+
+
+class Run(Protocol):
+    """What a monitor may read of the run it watches: the integrator
+    (:class:`pfdem.solver.stepper.Simulation`), seen from below."""
+
+    scene: Scene
+    part: Partition
+    comm: MPI.Comm
+    model: Model
+    contact: Contact
+    dt_stable: float
+
+    @property
+    def dt(self) -> float: ...
+
+    def energies(self, state: StepState) -> Energies: ...
 
 
 def next_time(t: float, every: float, dt: float) -> float:
@@ -66,7 +87,7 @@ class StepState:
     rank, the borehole's volume ratio and pressure, and the energies (reduced over all ranks
     once, when first asked for: a collective)."""
 
-    def __init__(self, sim: Simulation, t: float, step: int, dt: float, last: bool, u: np.ndarray, v: np.ndarray,
+    def __init__(self, sim: Run, t: float, step: int, dt: float, last: bool, u: np.ndarray, v: np.ndarray,
                  work: float, dissipated: float, volume_ratio: float, pressure: float, steps_left: int):
         self.sim = sim
         self.t, self.step, self.dt, self.last = t, step, dt, last
@@ -99,7 +120,7 @@ class Monitor:
     def __call__(self, state: StepState) -> None:
         raise NotImplementedError
 
-    def finish(self, sim: Simulation) -> None:
+    def finish(self) -> None:
         """After the last step (not after an error)."""
 
     def figures(self) -> dict:

@@ -13,17 +13,12 @@ It runs every ``CHECK_EVERY`` steps, and at every step a monitor writes output, 
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import numpy as np
 from mpi4py import MPI
 
 from pfdem.errors import InstabilityError
 from pfdem.solver.contact import PartitionContactError
-from pfdem.solver.monitors import Monitor, StepState
-
-if TYPE_CHECKING:
-    from pfdem.solver.stepper import Simulation
+from pfdem.solver.monitors import Monitor, Run, StepState
 
 #: The run counts as unstable when K + U + C exceeds the external work by this factor (plus a floor).
 ENERGY_GROWTH = 1.5
@@ -48,7 +43,7 @@ class Stability(Monitor):
     two flags, then (unless a value is not finite) the energies' reduction, and on failure the
     fastest node's rank and place."""
 
-    def __init__(self, sim: Simulation):
+    def __init__(self, sim: Run):
         self.sim = sim
         self.max_work = 0.0
 

@@ -197,7 +197,7 @@ class Simulation:
                 self.flush_applied = applied
                 self._run([self.stability, *monitors])
             for mon in monitors:
-                mon.finish(self)
+                mon.finish()
         except BaseException as exc:
             # Raised on this rank alone: the others would wait in the next collective (closing the
             # parallel HDF5 file is one), so all stop here. Frames are flushed as they are written.
