@@ -44,8 +44,8 @@ class Histories(Monitor):
         self.last = None  # the energies of the last row
         self.ppv = {g.name: 0.0 for g in scene.gauges}
 
-    def due(self, state: StepState) -> bool:
-        return self.schedule.due(state)
+    def due(self, step: int, t: float, dt: float, last: bool) -> bool:
+        return self.schedule.due(t, dt, last)
 
     def __call__(self, state: StepState) -> None:
         e = state.energies()

@@ -48,7 +48,7 @@ class Summary(Monitor):
     def start(self, state: StepState) -> None:
         pass
 
-    def due(self, state: StepState) -> bool:
+    def due(self, step: int, t: float, dt: float, last: bool) -> bool:
         return False
 
     def finish(self) -> None:

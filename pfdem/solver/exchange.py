@@ -15,8 +15,6 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from pfdem.parallel import broadcast
-
 if TYPE_CHECKING:
     from mpi4py import MPI
     from petsc4py import PETSc
@@ -68,9 +66,14 @@ class GhostExchange:
         if per_point * (end - start) != 2 * model.nnodes:
             raise RuntimeError("the node values do not match the mesh's points")
         self.sf, self.ghost_values = value_star_forest(model.part.points, comm, start, end, per_point)
+        from mpi4py import MPI
+
+        self.double, self.replace = MPI.DOUBLE, MPI.REPLACE
 
     def refresh(self, values: np.ndarray) -> None:
         """Overwrite the ghost rows of ``values`` (nnodes, 2, C-contiguous) with their owners' values."""
         if not self.active:
             return
-        broadcast(self.sf, values.reshape(-1), values.reshape(-1))
+        flat = values.reshape(-1)  # doubles, one star-forest leaf each: no derived type to make per step
+        self.sf.bcastBegin(self.double, flat, flat, self.replace)
+        self.sf.bcastEnd(self.double, flat, flat, self.replace)

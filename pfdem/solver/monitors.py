@@ -4,7 +4,7 @@ The integrator (:class:`pfdem.solver.stepper.Simulation`) advances the state; af
 step it asks every monitor whether it is due and calls those that are with a
 :class:`StepState`. A monitor declares:
 
-- ``due(state)``: from the step count and the simulated time only, so that every rank
+- ``due(step, t, dt, last)``: from the step count and the simulated time only, so that every rank
   answers alike and the collectives of the monitors that run match across ranks (a monitor
   that makes no collective, as :class:`Progress`, may decide by the clock);
 - ``reads_fields``: whether it reads u and v at the step (the fused cell pass then forms
@@ -73,11 +73,11 @@ class Every:
         self.each_step = every == 0 and zero_is_each_step
         self.next = every if every > 0 else math.inf
 
-    def due(self, state: StepState) -> bool:
-        """Whether the step of ``state`` is due; if it is, the next time is set from it."""
-        hit = state.t >= self.next - 1e-12 * state.dt or self.each_step or state.last
+    def due(self, t: float, dt: float, last: bool) -> bool:
+        """Whether the step to t is due; if it is, the next time is set from it."""
+        hit = t >= self.next - 1e-12 * dt or self.each_step or last
         if hit:
-            self.next = next_time(state.t, self.every, state.dt)
+            self.next = next_time(t, self.every, dt)
         return hit
 
 
@@ -86,6 +86,9 @@ class StepState:
     t_{n+1}, the external work and the dissipation (damage and damping) summed so far on this
     rank, the borehole's volume ratio and pressure, and the energies (reduced over all ranks
     once, when first asked for: a collective)."""
+
+    __slots__ = ("sim", "t", "step", "dt", "last", "u", "v", "work", "dissipated", "volume_ratio", "pressure",
+                 "steps_left", "_energies")
 
     def __init__(self, sim: Run, t: float, step: int, dt: float, last: bool, u: np.ndarray, v: np.ndarray,
                  work: float, dissipated: float, volume_ratio: float, pressure: float, steps_left: int):
@@ -114,7 +117,8 @@ class Monitor:
         """At t = 0, before the first step; by default the same as a due step."""
         self(state)
 
-    def due(self, state: StepState) -> bool:
+    def due(self, step: int, t: float, dt: float, last: bool) -> bool:
+        """Whether it runs after the step to t (step: the steps taken; last: the run's last)."""
         raise NotImplementedError
 
     def __call__(self, state: StepState) -> None:
@@ -145,7 +149,7 @@ class Progress(Monitor):
     def start(self, state: StepState) -> None:
         self.t_start = self.last_report = time.perf_counter()
 
-    def due(self, state: StepState) -> bool:
+    def due(self, step: int, t: float, dt: float, last: bool) -> bool:
         return time.perf_counter() - self.last_report > self.interval
 
     def __call__(self, state: StepState) -> None:
@@ -164,8 +168,8 @@ class Probe(Monitor):
         self.fn = fn
         self.schedule = Every(every, zero_is_each_step=True)
 
-    def due(self, state: StepState) -> bool:
-        return self.schedule.due(state)
+    def due(self, step: int, t: float, dt: float, last: bool) -> bool:
+        return self.schedule.due(t, dt, last)
 
     def __call__(self, state: StepState) -> None:
         self.fn(state)

@@ -47,8 +47,8 @@ class Stability(Monitor):
         self.sim = sim
         self.max_work = 0.0
 
-    def due(self, state: StepState) -> bool:
-        return state.step % CHECK_EVERY == 0
+    def due(self, step: int, t: float, dt: float, last: bool) -> bool:
+        return step % CHECK_EVERY == 0
 
     def __call__(self, state: StepState) -> None:
         sim = self.sim

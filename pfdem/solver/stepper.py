@@ -308,10 +308,8 @@ class Simulation:
             if self.body_force is not None:
                 w_ext += float(np.sum(self.body_force[adv] * du[adv]))
             last = n - n_seg == seg_steps - 1
-            state = StepState(self, t, n + 1, dt, last, u, v_now, w_ext, w_coh + w_visc, ratio, p,
-                              seg_steps - (n - n_seg) - 1)
-            due = [mon for mon in others if mon.due(state)]
-            check = stability.due(state) or any(mon.writes for mon in due)
+            due = [mon for mon in others if mon.due(n + 1, t, dt, last)]
+            check = stability.due(n + 1, t, dt, last) or any(mon.writes for mon in due)
             restep = self.adaptive and not last and (contact.on != was_on or (n + 1) % timestep.RESTEP_EVERY == 0)
             if fused:
                 # v_{n+1} is formed only where it is read; then u stays at t for the monitors (and
@@ -333,10 +331,13 @@ class Simulation:
                     self.exchange.refresh(v_now)  # the monitors read v on the owned cells' ghost vertices
                 t1 = time.perf_counter()
                 clock["kick"] += t1 - t0
-            if check:
-                stability(state)
-            for mon in due:
-                mon(state)
+            if check or due:
+                state = StepState(self, t, n + 1, dt, last, u, v_now, w_ext, w_coh + w_visc, ratio, p,
+                                  seg_steps - (n - n_seg) - 1)
+                if check:
+                    stability(state)
+                for mon in due:
+                    mon(state)
             clock["output"] += time.perf_counter() - t1
             n += 1
             if last:
