@@ -165,9 +165,6 @@ class Frames(Monitor):
         self.writer = FieldWriter(out, sim.comm, part.cell_xy[owned], static, m.X[coh.node_a[self.edges]], edge_static)
         self.schedule = Every(scene.output.every, zero_is_each_step=False)
 
-    def due(self, step: int, t: float, dt: float, last: bool) -> bool:
-        return self.schedule.due(t, dt, last)
-
     def __call__(self, state: StepState) -> None:
         m, fields, cells = self.model, self.fields, self.cells
         u, v = state.u, state.v

@@ -44,9 +44,6 @@ class Histories(Monitor):
         self.last = None  # the energies of the last row
         self.ppv = {g.name: 0.0 for g in scene.gauges}
 
-    def due(self, step: int, t: float, dt: float, last: bool) -> bool:
-        return self.schedule.due(t, dt, last)
-
     def __call__(self, state: StepState) -> None:
         e = state.energies()
         balance = e.balance_error

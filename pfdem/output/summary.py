@@ -48,9 +48,6 @@ class Summary(Monitor):
     def start(self, state: StepState) -> None:
         pass
 
-    def due(self, step: int, t: float, dt: float, last: bool) -> bool:
-        return False
-
     def finish(self) -> None:
         sim = self.sim
         comm = sim.comm

@@ -6,7 +6,8 @@ step it asks every monitor whether it is due and calls those that are with a
 
 - ``due(step, t, dt, last)``: from the step count and the simulated time only, so that every rank
   answers alike and the collectives of the monitors that run match across ranks (a monitor
-  that makes no collective, as :class:`Progress`, may decide by the clock);
+  that makes no collective, as :class:`Progress`, may decide by the clock); a ``schedule``
+  (:class:`Every`) lets the integrator ask it only from its next time on;
 - ``reads_fields``: whether it reads u and v at the step (the fused cell pass then forms
   v_{n+1} and leaves u at t_{n+1}; otherwise it may already drift u to the next step);
 - ``writes``: whether it writes output (the stability check runs before it at the same
@@ -80,6 +81,10 @@ class Every:
             self.next = next_time(t, self.every, dt)
         return hit
 
+    def threshold(self, dt: float) -> float:
+        """The time from which a step is due (until the last step): -inf when every step is."""
+        return -math.inf if self.each_step else self.next - 1e-12 * dt
+
 
 class StepState:
     """The state after a step, as monitors see it: t_{n+1}, the step count n + 1, u and v at
@@ -112,14 +117,19 @@ class Monitor:
 
     reads_fields = True
     writes = False
+    #: Its times in simulated time; None: it is asked every step if ``asked_every_step`` (a
+    #: monitor that watches the clock), else never (it runs at the start and the finish only).
+    schedule: Every | None = None
+    asked_every_step = False
 
     def start(self, state: StepState) -> None:
         """At t = 0, before the first step; by default the same as a due step."""
         self(state)
 
     def due(self, step: int, t: float, dt: float, last: bool) -> bool:
-        """Whether it runs after the step to t (step: the steps taken; last: the run's last)."""
-        raise NotImplementedError
+        """Whether it runs after the step to t (step: the steps taken; last: the run's last). The
+        integrator asks a monitor with a schedule only from the schedule's threshold on."""
+        return self.schedule.due(t, dt, last)
 
     def __call__(self, state: StepState) -> None:
         raise NotImplementedError
@@ -141,6 +151,7 @@ class Progress(Monitor):
     decide by the clock, which differs between ranks."""
 
     reads_fields = False
+    asked_every_step = True
 
     def __init__(self, say: Callable[..., None], t_end: float, interval: float = 2.0):
         self.say, self.t_end, self.interval = say, t_end, interval
@@ -167,9 +178,6 @@ class Probe(Monitor):
     def __init__(self, fn: Callable, every: float):
         self.fn = fn
         self.schedule = Every(every, zero_is_each_step=True)
-
-    def due(self, step: int, t: float, dt: float, last: bool) -> bool:
-        return self.schedule.due(t, dt, last)
 
     def __call__(self, state: StepState) -> None:
         self.fn(state)

@@ -253,6 +253,10 @@ class Simulation:
         w_coh = 0.0  # energy dissipated by damage growth on owned edges
         w_visc = 0.0  # energy dissipated by viscous damping
         stability, others = monitors[0], monitors[1:]
+        # The monitors with a schedule are asked only from the earliest of their next times on.
+        timed = [mon for mon in others if mon.schedule is not None]
+        asked = [mon for mon in others if mon.schedule is None and mon.asked_every_step]
+        upcoming = min((mon.schedule.threshold(dt) for mon in timed), default=math.inf)
         # On a continuous mesh an owned cell may have a ghost vertex, whose v the kick does not form.
         ghost_velocities = not m.intrinsic
         start = StepState(self, 0.0, 0, dt, False, u, v0, w_ext, 0.0, ratio, p, nsteps)
@@ -308,13 +312,19 @@ class Simulation:
             if self.body_force is not None:
                 w_ext += float(np.sum(self.body_force[adv] * du[adv]))
             last = n - n_seg == seg_steps - 1
-            due = [mon for mon in others if mon.due(n + 1, t, dt, last)]
-            check = stability.due(n + 1, t, dt, last) or any(mon.writes for mon in due)
+            due = []
+            if t >= upcoming or last:
+                due = [mon for mon in timed if mon.due(n + 1, t, dt, last)]
+                upcoming = min((mon.schedule.threshold(dt) for mon in timed), default=math.inf)
+            for mon in asked:
+                if mon.due(n + 1, t, dt, last):
+                    due.append(mon)
+            check = stability.due(n + 1, t, dt, last) or (len(due) > 0 and any(mon.writes for mon in due))
             restep = self.adaptive and not last and (contact.on != was_on or (n + 1) % timestep.RESTEP_EVERY == 0)
             if fused:
                 # v_{n+1} is formed only where it is read; then u stays at t for the monitors (and
                 # for a new step size) and the next iteration drifts.
-                need_v = check or restep or any(mon.reads_fields for mon in due)
+                need_v = check or restep or (len(due) > 0 and any(mon.reads_fields for mon in due))
                 drifted = not need_v
                 if drifted and friction:
                     self.u_prev[:] = u
@@ -347,6 +357,7 @@ class Simulation:
                 if changed is not None:
                     dt, seg_steps = changed
                     t_seg, n_seg = t, n
+                    upcoming = min((mon.schedule.threshold(dt) for mon in timed), default=math.inf)
         self.stepping_time = time.perf_counter() - t_start
         self.steps_taken = n
         self.u, self.v = u, v_now
