@@ -60,3 +60,10 @@ def test_penalty_consistency_warning_names_kind_and_remedy():
 def test_unknown_key_suggests_the_right_one():
     with pytest.raises(SceneError, match="did you mean 'geometry.inner_radius'"):
         load_scene("paper-baseline", ["geometry.inner_radus=1e-3"])
+
+
+def test_an_optional_key_takes_a_value_and_defaults_to_none():
+    """Keys whose default is "not given" (a penalty, Abaqus' stiffness) take a number when set."""
+    s = load_scene("paper-baseline", ["interfaces.intragranular.normal_stiffness=2e15", "interfaces.stiffness=3e10"])
+    assert s.interfaces.intragranular.normal_stiffness == 2e15 and s.interfaces.stiffness == 3e10
+    assert load_scene("paper-baseline").interfaces.intragranular.normal_stiffness is None

@@ -9,6 +9,7 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import tomllib
+import types
 import typing
 from importlib import resources
 from pathlib import Path
@@ -166,7 +167,7 @@ def build(cls: type, raw: Any, where: str, fallback: dict | None = None) -> Any:
 def convert(hint: Any, value: Any, where: str) -> Any:
     origin = typing.get_origin(hint)
     args = typing.get_args(hint)
-    if origin is typing.Union:  # Optional[float]
+    if origin in (typing.Union, types.UnionType):  # float | None
         return convert(next(a for a in args if a is not type(None)), value, where)
     if dataclasses.is_dataclass(hint):
         return build(hint, value, where)
