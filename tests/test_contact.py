@@ -225,7 +225,8 @@ def test_skipping_pairs_known_to_be_apart_changes_nothing(tmp_path, monkeypatch,
     (a, sa), (b, sb) = runs[True], runs[False]
     ca, cb = sa.contact, sb.contact
     assert cb.skipped == 0 and ca.evaluated + ca.skipped == cb.evaluated
-    assert ca.skipped > (0.1 if t_end > 2e-6 else 0.02) * cb.evaluated  # many evaluations are skipped
+    # Many evaluations are skipped (fewer with friction, whose closed broken edges stay bonded).
+    assert ca.skipped > (0.05 if t_end > 2e-6 else 0.02) * cb.evaluated
     for name in ("energy.csv", "gauges.csv", "load.csv", "fields.h5"):
         assert (a / name).read_bytes() == (b / name).read_bytes(), name
     assert np.array_equal(sa.u, sb.u) and np.array_equal(sa.v, sb.v)

@@ -40,7 +40,8 @@ def subnormals(a):
 def test_the_wave_precursor_underflows_to_zero_and_the_outputs_keep_every_bit(tmp_path):
     """The paper baseline for 0.6 us, every cell computed: without the flush, the
     displacements and velocities ahead of the wave include subnormal numbers; with it none,
-    and the histories, frames and damage are the same to the last bit."""
+    and the histories and damage are the same to the last bit but where a written value was
+    itself subnormal (a gauge ahead of the wave), which the flush writes as zero."""
     scene_args = ["t_end=0.6e-6", "geometry.h_outer=1.2e-3", "output.every=0.2e-6", "output.history_every=0.02e-6",
                   "solver.active_set=false"]
     runs = {}
@@ -57,7 +58,9 @@ def test_the_wave_precursor_underflows_to_zero_and_the_outputs_keep_every_bit(tm
     (a, on, worst_on), (b, off, worst_off) = runs[True], runs[False]
     assert worst_off > 10 and worst_on == 0
     for name in ("energy.csv", "gauges.csv", "load.csv"):
-        assert (a / name).read_bytes() == (b / name).read_bytes(), name
+        with_flush, without = (np.genfromtxt(d / name, delimiter=",", skip_header=1) for d in (a, b))
+        without[np.abs(without) < TINY] = 0.0  # the flush's only change: a subnormal is zero
+        assert np.array_equal(with_flush, without, equal_nan=True), name
     assert np.array_equal(on.model.edges.damage, off.model.edges.damage)
     assert np.array_equal(on.u, off.u)
     assert not floating.flushing()

@@ -118,11 +118,12 @@ def edge_pass(u, node_a, node_b, n, t, length, current_frame, kn, ks, tn0, ts0, 
     penalties. Returns (point forces, couples, the kernel's return values)."""
     ne = len(node_a)
     stiffness = np.column_stack([np.broadcast_to(kn, ne), np.broadcast_to(ks, ne)]).astype(float)
-    table = np.array([[tn0, ts0, g, g]])
+    table = np.array([[tn0, ts0, g, g, 0.0]])
     point_force, couple = np.zeros((2 * ne, 2)), np.zeros((ne, 2))
     out = cohesive.cohesive_forces(u, np.arange(ne), node_a, node_b, n, t, np.broadcast_to(length, ne).astype(float),
                                   current_frame, stiffness, np.zeros(ne, np.int8), table, damage, dn, ds,
-                                  np.ones(ne, bool), mode, point_force, couple, np.zeros((2, ne), np.int64))
+                                  np.ones(ne, bool), mode, point_force, couple, np.zeros((2, ne), np.int64),
+                                  np.zeros(2 * ne), 0.0)
     return point_force, couple, out
 
 
@@ -217,7 +218,7 @@ def mixed_edges(rng, ne):
     node_a = np.column_stack([4 * np.arange(ne), 4 * np.arange(ne) + 1])
     node_b = node_a + 2
     law_row = rng.integers(0, 2, ne).astype(np.int8)
-    table = np.array([[8e6, 20e6, 30.0, 60.0], [4e6, 10e6, 10.0, 20.0]])
+    table = np.array([[8e6, 20e6, 30.0, 60.0, 0.0], [4e6, 10e6, 10.0, 20.0, 0.0]])
     stiffness = np.column_stack([rng.uniform(0.5, 2.0, ne), rng.uniform(0.5, 2.0, ne)]) * 1e15
     # openings around the initiation opening t0 / K ~ 1e-8 m, from a tenth to five times it
     u = rng.normal(size=(4 * ne, 2)) * 1e-8 * rng.uniform(0.1, 5.0, (4 * ne, 1))
@@ -247,15 +248,21 @@ def edge_by_edge_pass():
 
 
 @pytest.mark.parametrize("current_frame", [True, False])
-def test_the_blocked_edge_pass_is_the_edge_by_edge_pass_to_the_bit(current_frame):
+@pytest.mark.parametrize("law", ["maxs", "mohr-coulomb", "friction"])
+def test_the_blocked_edge_pass_is_the_edge_by_edge_pass_to_the_bit(current_frame, law):
     """The edge pass runs in blocks: a vectorised loop at the present damage, then the full law
     for the edges it flags. Over edges on every path, both laws, active lists with gaps (short
     runs) and runs longer than a block, it must give what the full law gives edge by edge, to
-    the last bit: forces, couples, damage, separations, initiation modes, the events and the
-    dissipated energy summed in the same order."""
+    the last bit: forces, couples, damage, separations, initiation modes, the events, the
+    friction's slips and the dissipated energy summed in the same order. So must it with the
+    Mohr-Coulomb shear strength (the screen includes the pressure) and with friction (every
+    damaged edge takes the full law)."""
     rng = np.random.default_rng(7)
     ne = 3 * cohesive.EDGE_BLOCK + 100
     edges = mixed_edges(rng, ne)
+    mu = 0.6 if law == "friction" else 0.0
+    if law == "mohr-coulomb":
+        edges["table"][:, 4] = np.tan(np.radians([30.0, 45.0]))
     keep = rng.random(ne) < 0.9
     keep[cohesive.EDGE_BLOCK // 2: 2 * cohesive.EDGE_BLOCK] = True  # one run longer than a block
     active = np.flatnonzero(keep)
@@ -264,12 +271,12 @@ def test_the_blocked_edge_pass_is_the_edge_by_edge_pass_to_the_bit(current_frame
         e = edges
         st = dict(damage=e["damage"].copy(), dn=e["dn"].copy(), ds=e["ds"].copy(),
                   init_mode=np.full(2 * ne, -1, np.int8), point_force=np.full((2 * ne, 2), np.nan),
-                  couple=np.full((ne, 2), np.nan))
+                  couple=np.full((ne, 2), np.nan), slip=e["ds"] * 0.5)
         events = np.zeros((2, ne), np.int64)
         lost, n_full, n_released = kernel(
             e["u"], active, e["node_a"], e["node_b"], e["normal"], e["tangent"], e["length"], current_frame,
             e["stiffness"], e["law"], e["table"], st["damage"], st["dn"], st["ds"], e["owned"], st["init_mode"],
-            st["point_force"], st["couple"], events)
+            st["point_force"], st["couple"], events, st["slip"], mu)
         return st, lost, list(events[0, :n_full]), list(events[1, :n_released])
 
     blocked, lost, full, released = run(cohesive.cohesive_forces)
@@ -436,9 +443,9 @@ def test_the_compiled_cohesive_energy_is_the_numpy_stored_energy_of_the_owned_ed
     owned = rng.random(ne) < 0.7
     per_point = law.stored_energy(dn, ds, damage, np.repeat(stiffness[:, 0], 2), np.repeat(stiffness[:, 1], 2))
     expected = (per_point * np.repeat(length / 2, 2)).reshape(-1, 2)[owned].sum()
-    got = cohesive.cohesive_energy(dn, ds, damage, stiffness, length, owned)
+    got = cohesive.cohesive_energy(dn, ds, damage, stiffness, length, owned, np.zeros(2 * ne), 0.0)
     assert expected > 0 and got == pytest.approx(expected, rel=1e-12)
-    assert cohesive.cohesive_energy(dn, ds, damage, stiffness, length, np.zeros(ne, bool)) == 0.0
+    assert cohesive.cohesive_energy(dn, ds, damage, stiffness, length, np.zeros(ne, bool), np.zeros(2 * ne), 0.0) == 0.0
 
 
 def test_splice_inserts_as_numpy_insert_does():

@@ -1,11 +1,13 @@
-"""Bilinear cohesive law: maximum-nominal-stress (MAXS) initiation, linear softening.
+"""Bilinear cohesive law: MAXS or Mohr-Coulomb initiation, linear softening, Coulomb friction.
 
 Per integration point, with normal and shear separations d_n, d_s (m), penalty
 stiffnesses K_n, K_s (Pa/m), strengths t_n0, t_s0 (Pa) and fracture energies G_I,
 G_II (J/m^2):
 
 * initiation (MAXS, Macaulay bracket: compression never initiates):
-  r = max(K_n <d_n> / t_n0, K_s |d_s| / t_s0) >= 1;
+  r = max(K_n <d_n> / t_n0, K_s |d_s| / t_s0) >= 1; with the Mohr-Coulomb criterion the
+  shear strength grows with the normal pressure, t_s0 + tan(phi) K_n <-d_n>
+  (:func:`shear_strength`: a tension cut-off t_n0 and a cohesion t_s0);
 * along the current separation ray d = d_m e, d_m = sqrt(<d_n>^2 + d_s^2), damage
   starts at d_m0 = d_m / r and completes at d_mf = 2 G_c / (k_e d_m0), with
   k_e d_m^2 = K_n <d_n>^2 + K_s d_s^2 and the mixed-mode toughness from the power law
@@ -14,7 +16,12 @@ G_II (J/m^2):
 * damage D = d_mf (d_m - d_m0) / (d_m (d_mf - d_m0)), clipped to [0, 1], irreversible;
 * tractions t_n = K_n d_n (1 - D [d_n > 0]), t_s = K_s d_s (1 - D): unloading goes back
   to the origin with the damaged stiffness, and in compression the full normal penalty
-  acts whatever the damage (crack faces do not interpenetrate).
+  acts whatever the damage (crack faces do not interpenetrate);
+* with friction mu > 0 the damaged fraction D of the interface carries Coulomb friction
+  (Alfano & Sacco, Int. J. Numer. Meth. Eng. 68, 2006): t_s = (1 - D) K_s d_s + D tau,
+  tau = K_s (d_s - p) with |tau| <= mu <-t_n> (:func:`friction_traction`; the slip p grows
+  when the bound is reached, and follows d_s while the faces are open). A fully damaged,
+  closed point therefore slides only once its shear exceeds mu times its pressure.
 
 The scalar laws are compiled functions: the time-stepping kernel
 (:mod:`pfdem.solver.kernels`) inlines them, and numpy calls the same source as ufuncs.
@@ -22,7 +29,9 @@ The scalar laws are compiled functions: the time-stepping kernel
 For a pure mode the energy dissipated to complete failure is exactly G per unit area.
 Linear softening needs d_mf > d_m0, i.e. G_c larger than the elastic energy stored at
 initiation; :func:`consistent_stiffness` raises a penalty that is too soft so that this
-holds for every mix (see docs/theory.md).
+holds for every mix (``interfaces.consistency = "raise"``, see docs/theory.md). Where it
+does not hold (``"brittle"``, or Mohr-Coulomb under a pressure that lifts the shear
+strength), the point fails at once at initiation, dissipating the energy it held.
 """
 
 from __future__ import annotations
@@ -69,6 +78,29 @@ def beyond_strength(dn: float, ds: float, kn: float, ks: float, tn0: float, ts0:
 
 
 @njit(cache=True, inline="always")
+def shear_strength(dn: float, kn: float, ts0: float, tan_phi: float) -> float:
+    """Mohr-Coulomb: t_s0 + tan(phi) K_n <-d_n>, the cohesion t_s0 raised by the pressure (Pa)."""
+    return ts0 + tan_phi * kn * max(-dn, 0.0)
+
+
+@njit(cache=True, inline="always")
+def friction_traction(dn: float, ds: float, slip: float, kn: float, ks: float, mu: float) -> tuple[float, float]:
+    """The Coulomb traction of a crack's faces and their slip after separations (d_n, d_s), given
+    the slip p before: the trial tau = K_s (d_s - p) sticks while |tau| <= mu K_n <-d_n>, else
+    slips at the bound (p moves so that tau sits on it); open faces (d_n >= 0) carry none, and
+    p follows d_s. Returns (tau, p)."""
+    if dn >= 0.0:
+        return 0.0, ds
+    tau = ks * (ds - slip)
+    limit = mu * kn * (-dn)
+    if tau > limit:
+        return limit, ds - limit / ks
+    if tau < -limit:
+        return -limit, ds + limit / ks
+    return tau, slip
+
+
+@njit(cache=True, inline="always")
 def damage_from_ratio(dn: float, ds: float, ratio: float, damage: float, kn: float, ks: float, gI: float,
                       gII: float) -> float:
     """Damage after separations (dn, ds) beyond initiation (ratio > 1), given the damage before."""
@@ -79,6 +111,8 @@ def damage_from_ratio(dn: float, ds: float, ratio: float, damage: float, kn: flo
     gc = 1.0 / ((en / (en + es)) / gI + (es / (en + es)) / gII)
     dm0 = dm / ratio
     dmf = 2.0 * gc / (ke * dm0)
+    if dmf <= dm0:  # G_c below the energy held at initiation: no softening branch, it fails at once
+        return 1.0
     trial = min(max(dmf * (dm - dm0) / (dm * (dmf - dm0)), 0.0), 1.0)
     return max(damage, trial)
 

@@ -81,6 +81,8 @@ class Microstructure:
     kind: str = key("voronoi", one_of("voronoi", "homogeneous", "file"), "how grains are made")
     box: tuple[float, float] = key((50e-3, 50e-3), positive_pair(), "tessellated square, m")
     file: str = key("", doc="Neper .tess or gmsh .msh (kind = file)")
+    fractions_by: str = key("count", one_of("count", "area"),
+                            "what the minerals' area_fraction shares: the grains by number (count), or the box's area")
 
 
 @dataclass
@@ -113,12 +115,23 @@ class CohesiveParameters:
     mode_II_energy: float = key(0.5, positive(), "G_II, J/m^2")
     normal_stiffness: float | None = key(None, positive(), "K_n, Pa/m (default stiffness_factor*E/h)")
     shear_stiffness: float | None = key(None, positive(), "K_s, Pa/m (default stiffness_factor*E/h)")
+    friction_angle: float = key(30.0, between(0.0, 90.0),
+                                "degrees, Mohr-Coulomb: shear strength + tan(angle) * pressure")
 
 
 @dataclass
 class Interfaces:
     model: str = key("intrinsic", one_of("intrinsic", "none"), "cohesive model")
     stiffness_factor: float = key(20.0, positive(), "penalty K = stiffness_factor*E/h")
+    stiffness: float | None = key(None, positive(),
+                                  "Pa, Abaqus' E_nn = E_ss: penalty K = stiffness / constitutive_thickness "
+                                  "(instead of stiffness_factor)")
+    constitutive_thickness: float = key(1.0, positive(), "m, Abaqus' constitutive thickness T0 (with stiffness)")
+    consistency: str = key("raise", one_of("raise", "brittle"),
+                           "where G < t0^2/(2K): raise K to t0^2/G_min, or let the edge fail at once at initiation")
+    criterion: str = key("maxs", one_of("maxs", "mohr-coulomb"), "damage initiation criterion")
+    on_failure: str = key("contact", one_of("contact", "delete"),
+                          "a fully damaged edge: its faces go to contact, or it is deleted (transmits nothing)")
     intragranular: CohesiveParameters = key(factory=CohesiveParameters, doc="edges inside a grain")
     grain_boundary: CohesiveParameters = key(factory=CohesiveParameters, doc="edges between grains")
 

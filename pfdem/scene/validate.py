@@ -143,24 +143,34 @@ def warnings(scene: Scene) -> list[str]:
         moduli = [sum(x.youngs_modulus * x.area_fraction for x in scene.minerals)]
     kinds = ["intragranular"] + ([] if scene.microstructure.kind == "homogeneous" else ["grain_boundary"])
     e_min, h_max = min(moduli), scene.geometry.h_outer
-    factor = scene.interfaces.stiffness_factor
+    it = scene.interfaces
     for kind in kinds:
-        p = getattr(scene.interfaces, kind)
+        p = getattr(it, kind)
         modes = (("I", "tensile", p.tensile_strength, p.mode_I_energy, p.normal_stiffness),
                  ("II", "shear", p.shear_strength, p.mode_II_energy, p.shear_stiffness))
         for mode, what, t0, energy, given in modes:
-            stiffness = given if given is not None else penalty_stiffness(factor, e_min, h_max)
+            if given is not None:
+                stiffness, where, remedy_key = given, "", None
+            elif it.stiffness is not None:
+                stiffness = it.stiffness / it.constitutive_thickness
+                where, remedy_key = " from interfaces.stiffness / constitutive_thickness", None
+            else:
+                stiffness = penalty_stiffness(it.stiffness_factor, e_min, h_max)
+                where, remedy_key = f" at E = {e_min:.3g} Pa, h = {h_max:.3g} m", "stiffness_factor"
             stored = t0**2 / (2 * stiffness)
             if energy > stored:
                 continue
             needed = t0**2 / (2 * energy)
-            remedy = (f"K >= {needed:.3g} Pa/m" if given is not None
+            remedy = (f"K >= {needed:.3g} Pa/m" if remedy_key is None
                       else f"K >= {needed:.3g} Pa/m, i.e. interfaces.stiffness_factor >= {needed * h_max / e_min:.3g}")
-            used = t0**2 / min(p.mode_I_energy, p.mode_II_energy)
+            if it.consistency == "raise":
+                treatment = (f"the solver raises their penalty to t0^2/G_min = "
+                             f"{t0**2 / min(p.mode_I_energy, p.mode_II_energy):.3g} Pa/m")
+            else:
+                treatment = "such edges fail at once at initiation (interfaces.consistency = \"brittle\")"
             out.append(
                 f"interfaces.{kind} mode {mode} ({what}): G = {energy:g} J/m^2 <= t0^2/(2K) = {stored:.3g} J/m^2 "
-                f"(t0 = {t0:.3g} Pa, K = {stiffness:.3g} Pa/m at E = {e_min:.3g} Pa, h = {h_max:.3g} m): "
-                f"linear softening is impossible on such edges; consistent from {remedy}; "
-                f"the solver raises their penalty to t0^2/G_min = {used:.3g} Pa/m (docs/theory.md)"
+                f"(t0 = {t0:.3g} Pa, K = {stiffness:.3g} Pa/m{where}): "
+                f"linear softening is impossible on such edges; consistent from {remedy}; {treatment} (docs/theory.md)"
             )
     return out

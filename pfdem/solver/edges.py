@@ -14,6 +14,7 @@ count owned edges only, so that a global sum counts each once.
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -27,7 +28,7 @@ from pfdem.solver.kernels import cohesive as kernels
 from pfdem.solver.kernels.arrays import select
 
 if TYPE_CHECKING:
-    from collections.abc import Callable
+    from collections.abc import Callable, Sequence
 
     from pfdem.partition import Partition
     from pfdem.scene.schema import Geometry, Scene
@@ -100,6 +101,8 @@ class CohesiveEdges:
         self.X = nodes.X  # the nodes' reference positions (the zones read the edges' end points)
         self.count = len(edges)
         self._parameters(scene.interfaces, np.minimum(youngs_modulus[ca], youngs_modulus[cb]))
+        #: Coulomb friction of the damaged faces (contact's coefficient: the crack's faces are contact's).
+        self.friction = scene.contact.friction
         # State per integration point (2 per edge: k = 2 e + p).
         self.damage = np.zeros(2 * self.count)
         self.dn = np.zeros(2 * self.count)  # separations at the last force evaluation
@@ -108,6 +111,7 @@ class CohesiveEdges:
         self.point_force = np.zeros((2 * self.count, 2))  # force of point k on its A node (-it on B)
         self.events = np.zeros((2, self.count), np.int64)  # edges that became full / can leave, per call
         self.couple = np.zeros((self.count, 2))  # the frame's couple +Q n / 2 (see kernels.cohesive_forces)
+        self.slip = np.zeros(2 * self.count)  # per point: the friction's slip p (laws.cohesive.friction_traction)
         # The per-node slots only where a node is a cell's corner (a continuous mesh has none).
         self.slot, self.side = cohesive_slots(self.node_a, self.node_b, self.id, nodes.count if present else 0)
         #: Edges still in the cohesive kernel, in storage order (their first cell's); released
@@ -120,23 +124,35 @@ class CohesiveEdges:
         self.n_full = self.n_open = 0
 
     def _parameters(self, it, e_edge: np.ndarray) -> None:
-        """Penalties (K_n, K_s) per edge, and a row of the law table (t_n0, t_s0, G_I, G_II) per kind
-        (0 intragranular, 1 grain boundary), with the penalty raised where it is inconsistent."""
+        """Penalties (K_n, K_s) per edge, and a row of the law table (t_n0, t_s0, G_I, G_II, tan phi)
+        per kind (0 intragranular, 1 grain boundary; tan phi = 0 with the MAXS criterion).
+
+        The penalty is the kind's normal_stiffness / shear_stiffness if given, else Abaqus'
+        ``interfaces.stiffness / constitutive_thickness`` if given, else K = stiffness_factor E / h
+        (:func:`pfdem.laws.cohesive.penalty_stiffness`). With ``consistency = "raise"`` a
+        penalty too soft for the energies is raised to t0^2 / G_min (``raised``); with
+        ``"brittle"`` it stays, and such an edge fails at once at initiation."""
         self.stiffness = np.empty((self.count, 2))
         self.law = (self.kind == GRAIN_BOUNDARY).astype(np.int8)
-        self.law_table = np.empty((2, 4))
+        self.law_table = np.empty((2, 5))
         self.raised = np.zeros(self.count, bool)
         for row, p in enumerate((it.intragranular, it.grain_boundary)):
             sel = self.law == row
-            penalty = law.penalty_stiffness(it.stiffness_factor, e_edge[sel], self.length[sel])
+            if it.stiffness is not None:
+                penalty = np.full(int(sel.sum()), it.stiffness / it.constitutive_thickness)
+            else:
+                penalty = law.penalty_stiffness(it.stiffness_factor, e_edge[sel], self.length[sel])
             base_n = p.normal_stiffness if p.normal_stiffness is not None else penalty
             base_s = p.shear_stiffness if p.shear_stiffness is not None else penalty
-            gmin = min(p.mode_I_energy, p.mode_II_energy)
-            kn = law.consistent_stiffness(base_n, p.tensile_strength, gmin)
-            ks = law.consistent_stiffness(base_s, p.shear_strength, gmin)
+            kn, ks = base_n, base_s
+            if it.consistency == "raise":
+                gmin = min(p.mode_I_energy, p.mode_II_energy)
+                kn = law.consistent_stiffness(base_n, p.tensile_strength, gmin)
+                ks = law.consistent_stiffness(base_s, p.shear_strength, gmin)
             self.stiffness[sel] = np.stack(np.broadcast_arrays(kn, ks), axis=1) if sel.any() else 0.0
             self.raised[sel] = (kn > base_n) | (ks > base_s)
-            self.law_table[row] = p.tensile_strength, p.shear_strength, p.mode_I_energy, p.mode_II_energy
+            tan_phi = math.tan(math.radians(p.friction_angle)) if it.criterion == "mohr-coulomb" else 0.0
+            self.law_table[row] = p.tensile_strength, p.shear_strength, p.mode_I_energy, p.mode_II_energy, tan_phi
 
     # Per-point views of the per-edge parameters (2 points per edge), for the numpy energies.
     @property
@@ -158,7 +174,8 @@ class CohesiveEdges:
         owned edges, how many edges became fully damaged and how many are fully damaged and open."""
         out = kernels.cohesive_forces(u, edges, self.node_a, self.node_b, self.normal, self.tangent, self.length,
                                       corotational, self.stiffness, self.law, self.law_table, self.damage, self.dn,
-                                      self.ds, self.owned, self.init_mode, self.point_force, self.couple, self.events)
+                                      self.ds, self.owned, self.init_mode, self.point_force, self.couple, self.events,
+                                      self.slip, self.friction)
         self.n_full, self.n_open = out[1], out[2]
         return out
 
@@ -180,15 +197,35 @@ class CohesiveEdges:
         kernel and return them: their faces are free edges for contact from now on. Their stored
         energy is zero (no tension, no shear spring left, no compression), so nothing is lost."""
         out = self.events[1, :self.n_open].copy()
+        self.n_open = 0
+        self._leave(out)
+        return out
+
+    def delete(self, edges: np.ndarray) -> float:
+        """Delete these fully damaged edges (``interfaces.on_failure = "delete"``): they leave the
+        kernel, open or closed, and transmit nothing from now on. Returns the energy the owned ones
+        still held (a closed edge's compression), which the deletion dissipates; their state is
+        zeroed, so that the energy held counts them no more."""
+        points = np.stack([2 * edges, 2 * edges + 1], axis=1).ravel()
+        mine = np.repeat(self.owned[edges], 2)
+        kn, ks = np.repeat(self.stiffness[edges, 0], 2), np.repeat(self.stiffness[edges, 1], 2)
+        held = law.stored_energy(self.dn[points], self.ds[points], self.damage[points], kn, ks)
+        tau = ks * (self.ds[points] - self.slip[points]) if self.friction > 0 else np.zeros(len(points))
+        held = held + self.damage[points] * tau * tau / (2.0 * ks)
+        lost = float(np.sum((held * np.repeat(self.length[edges] / 2, 2))[mine]))
+        self._leave(edges)
+        self.dn[points] = self.ds[points] = self.slip[points] = 0.0
+        return lost
+
+    def _leave(self, out: np.ndarray) -> None:
+        """These edges leave the cohesive kernel; their points no longer act on the nodes (the cell
+        pass still reads their slots)."""
         keep = np.ones(self.count, bool)
         keep[out] = False
         self.in_kernel = select(self.in_kernel, keep)
         self.kernel_rank[out] = -1
-        self.n_open = 0
-        # Their points no longer act on the nodes (the cell pass still reads their slots).
         self.point_force.reshape(-1, 2, 2)[out] = 0.0
         self.couple[out] = 0.0
-        return out
 
     def spring_rows(self, springs: np.ndarray) -> None:
         """Add the Gershgorin rows of the springs of the edges in the kernel (released ones only soften)."""
@@ -210,7 +247,8 @@ class CohesiveEdges:
         """Elastic energy held by the owned edges' springs, sum w (t_n d_n + t_s d_s)/2, J/m."""
         if not self.count:
             return 0.0
-        return float(kernels.cohesive_energy(self.dn, self.ds, self.damage, self.stiffness, self.length, self.owned))
+        return float(kernels.cohesive_energy(self.dn, self.ds, self.damage, self.stiffness, self.length, self.owned,
+                                             self.slip, self.friction))
 
     def edge_damage(self) -> np.ndarray:
         """Damage of each cohesive edge: the mean of its two integration points."""
@@ -230,9 +268,11 @@ class CohesiveEdges:
         """Owned edges that have left the cohesive kernel (this rank)."""
         return int(self.owned.sum() - self.owned[self.in_kernel].sum()) if self.count else 0
 
-    def fracture_figures(self, comm: MPI.Comm) -> dict:
+    def fracture_figures(self, comm: MPI.Comm, center: Sequence[float] = (0.0, 0.0), crushed: float = 0.0) -> dict:
         """summary.json ``fracture`` (collective): broken edges, crack and damaged lengths by kind, the
-        intergranular fraction, the mode at initiation and the first and last failure times."""
+        intergranular fraction, the mode at initiation, the first and last failure times, and the
+        cracks' preference for grain boundaries outside the crushed zone of radius ``crushed``
+        about ``center`` (:func:`pfdem.fracture.path_preference`)."""
         broken = {name: 0 for _, name in KINDS}
         length = {name: 0.0 for _, name in KINDS}
         damaged = {name: 0.0 for _, name in KINDS}
@@ -261,11 +301,16 @@ class CohesiveEdges:
         mode = {k: {side: red(n) for side, n in v.items()} for k, v in mode.items()}
         first, last = red(first, MPI.MIN), red(last, MPI.MAX)
         total = sum(length.values())
+        own = self.owned
+        preference = fracture.path_preference(
+            self.length[own], self.kind[own] == GRAIN_BOUNDARY, self.edge_damage()[own] >= 1,
+            np.linalg.norm(self.mid[own] - np.asarray(center, float), axis=1), crushed, comm)
         return {"broken": broken, "crack_length_m": length,
                 "intergranular_fraction": length["grain_boundary"] / total if total > 0 else 0.0,
                 "damaged_length_m": damaged, "mode_at_initiation": mode,
                 "failure_time_s": {"first": first if np.isfinite(first) else None,
-                                   "last": last if np.isfinite(last) else None}}
+                                   "last": last if np.isfinite(last) else None},
+                **preference}
 
     def zones(self, geometry: Geometry, comm: MPI.Comm, present: bool) -> dict:
         """summary.json ``zones`` (collective): the crushed zone, radial and circumferential cracks

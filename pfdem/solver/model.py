@@ -134,6 +134,13 @@ class Model:
         self.computed.edges_left()
         return out
 
+    def delete_edges(self, edges: np.ndarray) -> float:
+        """These fully damaged edges are deleted (they leave the kernel and the passes); returns the
+        energy their owned ones held, now dissipated."""
+        lost = self.edges.delete(edges)
+        self.computed.edges_left()
+        return lost
+
     def viscous_forces(self, v: np.ndarray, beta: float, f: np.ndarray) -> None:
         """Add stiffness-proportional damping, f -= beta K v: the bulk stiffness and the cohesive
         springs at their current damage, applied to the velocities (beta = 2 xi / omega_max)."""

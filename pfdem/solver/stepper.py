@@ -75,6 +75,8 @@ class Simulation:
         self.clock.update({k: 0.0 for k in ("drift", "exchange", "active", "search", "contact", "load", "kick",
                                              "output")})
         self.contact = Contact(scene, self.model, part, comm)
+        #: interfaces.on_failure = "delete": a fully damaged edge is deleted, not handed to contact.
+        self.deletes = scene.interfaces.on_failure == "delete"
         self.f_int = np.zeros((self.model.nnodes, 2))
         self.f_extra = np.zeros((self.model.nnodes, 2))  # contact and wall forces (Simulation.forces)
         # A body force moves every node at once: no cell is at rest to skip.
@@ -133,7 +135,10 @@ class Simulation:
             self.w_friction += contact.forces(u, slip, self.dt, extra)
             clock["contact"] += time.perf_counter() - t0
         full = m.edges.newly_full(t) if became_full else ()
-        if contact.enabled:
+        if self.deletes:
+            if len(full):  # deleted at full damage: no faces for contact, no bond released to it
+                dissipated += m.delete_edges(full)
+        elif contact.enabled:
             if len(full):
                 contact.mark_damaged(full)
             if released:
@@ -379,6 +384,7 @@ class Simulation:
         cells = comm.allreduce(len(m.owned_cells))
         steps = self.steps_taken
         present = comm.allreduce(m.edges.count) > 0
+        zones = m.edges.zones(scene.geometry, comm, present)
         return {
             "cells": cells,
             "nodes": comm.allreduce(len(m.advanced)),
@@ -389,8 +395,8 @@ class Simulation:
             "cell_steps_per_s": cells * steps / max(self.stepping_time, 1e-12),
             "active_set": self.active.figures(comm, cells, steps),
             "flush_subnormals": self.flush_applied,
-            "fracture": m.edges.fracture_figures(comm),
-            "zones": m.edges.zones(scene.geometry, comm, present),
+            "fracture": m.edges.fracture_figures(comm, scene.geometry.center, zones["crushed_radius_m"]),
+            "zones": zones,
             "raised_penalty_edges": self.raised_edges,
             "contact": self.contact.figures(m.edges.released_count()),
         }

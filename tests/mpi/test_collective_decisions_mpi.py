@@ -55,12 +55,15 @@ def test_a_rank_that_owns_no_cohesive_edge_takes_every_collective_path_with_the_
     assert sim.model.edges.count == 0 if comm.rank == 1 else sim.model.edges.count > 0
     assert sim.contact.on and sim.contact.enabled  # on both ranks
     figures = sim.figures()  # the fracture and zone figures: collective
-    if comm.rank == 0:
+    problems = None
+    if comm.rank == 0:  # the serial run on rank 0 alone; its verdict is shared, so no rank waits on a failure
         (work / "1").mkdir()
         alone = simulate(mesh, scene, work / "1", comm=MPI.COMM_SELF, initial_velocity=approach)
-        assert history_differences(work / "1", work / "2", other_ranks=True) == []
-        assert field_differences(work / "1", work / "2", other_ranks=True) == []
+        problems = history_differences(work / "1", work / "2", other_ranks=True)
+        problems += field_differences(work / "1", work / "2", other_ranks=True)
         serial = alone.figures()
-        assert figures["zones"] == serial["zones"]
-        assert figures["fracture"]["broken"] == serial["fracture"]["broken"]
-        assert figures["contact"]["max_candidate_pairs"] > 0
+        if figures["zones"] != serial["zones"] or figures["fracture"]["broken"] != serial["fracture"]["broken"]:
+            problems.append("the fracture figures differ")
+        if not figures["contact"]["max_candidate_pairs"] > 0:
+            problems.append("no contact pair")
+    assert comm.bcast(problems, root=0) == []

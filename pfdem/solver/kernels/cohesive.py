@@ -16,15 +16,25 @@ import math
 import numpy as np
 from numba import njit
 
-from pfdem.laws.cohesive import beyond_strength, damage_from_ratio, initiation_ratio, normal_scalar, shear_scalar
+from pfdem.laws.cohesive import (
+    beyond_strength,
+    damage_from_ratio,
+    friction_traction,
+    initiation_ratio,
+    normal_scalar,
+    shear_scalar,
+    shear_strength,
+)
 from pfdem.solver.kernels.arrays import FAST, U1, U2, vectorised
 
 
 @njit(**FAST)
 def cohesive_energy(dn: np.ndarray, ds: np.ndarray, damage: np.ndarray, stiffness: np.ndarray, length: np.ndarray,
-                    owned: np.ndarray) -> float:
+                    owned: np.ndarray, slip: np.ndarray, mu: float) -> float:
     """Elastic energy held by the owned edges' springs: sum over their points of
-    (t_n d_n + t_s d_s) / 2 * w, w = L / 2 (:func:`pfdem.laws.cohesive.stored_energy`)."""
+    (t_n d_n + t_s d_s) / 2 * w, w = L / 2 (:func:`pfdem.laws.cohesive.stored_energy`), and with
+    friction (mu > 0) the damaged fraction's friction spring, D tau^2 / (2 K_s) with
+    tau = K_s (d_s - p)."""
     total = 0.0
     for e in range(len(owned)):
         if owned[e]:
@@ -33,6 +43,9 @@ def cohesive_energy(dn: np.ndarray, ds: np.ndarray, damage: np.ndarray, stiffnes
                 tn = normal_scalar(dn[k], damage[k], kn)
                 ts = shear_scalar(ds[k], damage[k], ks)
                 total += 0.5 * (tn * dn[k] + ts * ds[k]) * w
+                if mu > 0.0 and damage[k] > 0.0:
+                    tau = ks * (ds[k] - slip[k])
+                    total += damage[k] * tau * tau / (2.0 * ks) * w
     return total
 
 
@@ -104,21 +117,22 @@ def _edge_jumps(u, node_a, node_b, first, count, jump):
 _F8 = "float64[::1]"
 
 
-@vectorised(f"void(int64, int64, {_F8}, {_F8}, {_F8}, boolean, {_F8}, int8[::1], UniTuple(float64, 4), {_F8}, "
-            f"{_F8}, {_F8}, {_F8}, {_F8}, {', '.join([_F8] * 6)}, boolean[::1])")
-def _elastic_edges(first, count, normal, tangent, length, current_frame, stiffness, law, strengths, damage, dn, ds,
-                   point_force, couple, jx0, jy0, jx1, jy1, hx, hy, hard):
+@vectorised(f"void(int64, int64, {_F8}, {_F8}, {_F8}, boolean, {_F8}, int8[::1], UniTuple(float64, 6), boolean, "
+            f"{_F8}, {_F8}, {_F8}, {_F8}, {_F8}, {', '.join([_F8] * 6)}, boolean[::1])")
+def _elastic_edges(first, count, normal, tangent, length, current_frame, stiffness, law, strengths, friction, damage,
+                   dn, ds, point_force, couple, jx0, jy0, jx1, jy1, hx, hy, hard):
     """The forces and separations of :func:`cohesive_forces` for edges first .. first + count - 1
     at their present damage, from their :func:`_edge_jumps` (jx0 .. hy). On return jx0, jy0,
     jx1, jy1 hold the previous separations (d_n, d_s at points 0 and 1) and ``hard[j]`` says
     whether the edge needs the damage path: beyond strength at a point
-    (:func:`pfdem.laws.cohesive.beyond_strength`) or fully damaged. ``strengths`` are the
-    (t_n0, t_s0) of law rows 0 and 1 (of a table of one or two rows), picked by ``law[e]`` (a read from
-    the table through
-    law[e] would stop the vectorisation: its bounds are unknown). ``normal``, ``tangent``,
+    (:func:`pfdem.laws.cohesive.beyond_strength`, with the Mohr-Coulomb shear strength), fully
+    damaged, or damaged with friction on (its faces' Coulomb traction needs the full law).
+    ``strengths`` are the (t_n0, t_s0, tan phi) of law rows 0 and 1 (of a table of one or two
+    rows), picked by ``law[e]`` (a read from the table through law[e] would stop the
+    vectorisation: its bounds are unknown). ``normal``, ``tangent``,
     ``stiffness``, ``point_force`` and ``couple`` are flat (C-order) views: one straight loop
     over unit- and fixed-stride arrays, which the compiler vectorises."""
-    tn0_a, ts0_a, tn0_b, ts0_b = strengths
+    tn0_a, ts0_a, phi_a, tn0_b, ts0_b, phi_b = strengths
     for j in range(count):
         jj = np.uint64(j)
         e = np.uint64(first + j)
@@ -150,8 +164,11 @@ def _elastic_edges(first, count, normal, tangent, length, current_frame, stiffne
         second = law[e] != 0
         tn0 = tn0_b if second else tn0_a
         ts0 = ts0_b if second else ts0_a
-        hard[jj] = (kn * max(n0, 0.0) > tn0) | (kn * max(n1, 0.0) > tn0) | (ks * abs(s0) > ts0) | (
-            ks * abs(s1) > ts0) | ((d0 >= 1.0) & (d1 >= 1.0))
+        tan_phi = phi_b if second else phi_a
+        hard[jj] = (kn * max(n0, 0.0) > tn0) | (kn * max(n1, 0.0) > tn0) | (
+            ks * abs(s0) > shear_strength(n0, kn, ts0, tan_phi)) | (
+            ks * abs(s1) > shear_strength(n1, kn, ts0, tan_phi)) | ((d0 >= 1.0) & (d1 >= 1.0)) | (
+            friction & ((d0 > 0.0) | (d1 > 0.0)))
 
 
 @njit(**FAST)
@@ -159,7 +176,7 @@ def cohesive_forces(u: np.ndarray, active: np.ndarray, node_a: np.ndarray, node_
                     tangent: np.ndarray, length: np.ndarray, current_frame: bool, stiffness: np.ndarray,
                     law: np.ndarray, table: np.ndarray, damage: np.ndarray, dn: np.ndarray, ds: np.ndarray,
                     owned: np.ndarray, init_mode: np.ndarray, point_force: np.ndarray, couple: np.ndarray,
-                    events: np.ndarray) -> tuple[float, int, int]:
+                    events: np.ndarray, slip: np.ndarray, mu: float) -> tuple[float, int, int]:
     """Damage update and forces of the listed cohesive edges, left per integration point.
 
     Points at the two end nodes (p = 0, 1), weight w = L / 2; d = u_B - u_A, d_n = d.n,
@@ -172,8 +189,15 @@ def cohesive_forces(u: np.ndarray, active: np.ndarray, node_a: np.ndarray, node_
     Q = sum_p (T_s d_n - T_n d_s) / |m| = sum_p w d_n d_s (K_s (1 - D) - K_n (1 - D [d_n > 0])) / |m|
     (zero for an undamaged edge with K_n = K_s), the couple -Q n / 2 acts on both nodes at p = 1
     and +Q n / 2 on both at p = 0; ``couple[e]`` holds +Q n / 2. Per edge: penalties
-    ``stiffness[e] = (K_n, K_s)``, law ``table[law[e]] = (t_n0, t_s0, G_I, G_II)`` (one or two
-    rows: intragranular and grain boundary).
+    ``stiffness[e] = (K_n, K_s)``, law ``table[law[e]] = (t_n0, t_s0, G_I, G_II, tan phi)``
+    (one or two rows: intragranular and grain boundary; tan phi = 0 is MAXS, else the
+    Mohr-Coulomb shear strength t_s0 + tan phi K_n <-d_n>).
+
+    With friction (``mu`` > 0) the damaged fraction of each point carries Coulomb friction
+    (:func:`pfdem.laws.cohesive.friction_traction`, its slip kept in ``slip``):
+    t_s = (1 - D) K_s d_s + D tau, Q from the same tractions, and the energy dissipated is the
+    work of the tractions over the step (trapezoidal) less the change of the energy the point
+    holds, (1 - D) psi_0 + K_n <-d_n>^2 / 2 + D tau^2 / (2 K_s).
 
     ``dn``, ``ds`` hold the previous separations on entry and the new ones on return. Points
     below initiation (:func:`pfdem.laws.cohesive.initiation_ratio` <= 1, screened without its
@@ -204,7 +228,8 @@ def cohesive_forces(u: np.ndarray, active: np.ndarray, node_a: np.ndarray, node_
     if table.shape[0] > 2:
         raise ValueError("cohesive_forces: the law table has at most two rows (intragranular, grain boundary)")
     last = table.shape[0] - 1
-    strengths = (table[0, 0], table[0, 1], table[last, 0], table[last, 1])
+    strengths = (table[0, 0], table[0, 1], table[0, 4], table[last, 0], table[last, 1], table[last, 4])
+    friction = mu > 0.0
     hard = np.empty(EDGE_BLOCK, np.bool_)
     flat_n, flat_t, flat_k = normal.reshape(-1), tangent.reshape(-1), stiffness.reshape(-1)
     flat_force, flat_couple = point_force.reshape(-1), couple.reshape(-1)
@@ -220,7 +245,8 @@ def cohesive_forces(u: np.ndarray, active: np.ndarray, node_a: np.ndarray, node_
         if blocked:
             _edge_jumps(u, node_a, node_b, first, count, scratch)
             _elastic_edges(np.int64(first), np.int64(count), flat_n, flat_t, length, current_frame, flat_k, law,
-                           strengths, damage, dn, ds, flat_force, flat_couple, jx0, jy0, jx1, jy1, hx, hy, hard)
+                           strengths, friction, damage, dn, ds, flat_force, flat_couple, jx0, jy0, jx1, jy1, hx, hy,
+                           hard)
         for j in range(count):
             if blocked and not hard[j]:
                 continue
@@ -245,7 +271,7 @@ def cohesive_forces(u: np.ndarray, active: np.ndarray, node_a: np.ndarray, node_
                     0.5 * (u[a1, 1] + u[b1, 1] - u[a0, 1] - u[b0, 1]))
             kn, ks = stiffness[e, 0], stiffness[e, 1]
             row = law[e]
-            tn0, ts0, gI, gII = table[row, 0], table[row, 1], table[row, 2], table[row, 3]
+            tn0, ts0, gI, gII, tan_phi = table[row, 0], table[row, 1], table[row, 2], table[row, 3], table[row, 4]
             full = True
             opened = True
             q = 0.0
@@ -258,13 +284,40 @@ def cohesive_forces(u: np.ndarray, active: np.ndarray, node_a: np.ndarray, node_
                 new_s = jx * tx + jy * ty
                 before = damage[k]
                 after = before
+                ts_p = shear_strength(new_n, kn, ts0, tan_phi)  # t_s0 itself for MAXS (tan phi = 0)
                 # The ratio's divisions only where the division-free test says it may exceed 1.
-                ratio = initiation_ratio(new_n, new_s, kn, ks, tn0, ts0) if beyond_strength(
-                    new_n, new_s, kn, ks, tn0, ts0) else 0.0
+                ratio = initiation_ratio(new_n, new_s, kn, ks, tn0, ts_p) if beyond_strength(
+                    new_n, new_s, kn, ks, tn0, ts_p) else 0.0
                 if ratio > 1.0:
                     after = damage_from_ratio(new_n, new_s, ratio, before, kn, ks, gI, gII)
                     if before == 0.0 and after > 0.0:
-                        init_mode[k] = 0 if kn * max(new_n, 0.0) / tn0 >= ks * abs(new_s) / ts0 else 1
+                        init_mode[k] = 0 if kn * max(new_n, 0.0) / tn0 >= ks * abs(new_s) / ts_p else 1
+                if friction and after > 0.0:
+                    # The damaged fraction's Coulomb friction (the full law, written out: see above).
+                    old_n, old_s = old[p + p], old[p + p + 1]
+                    tau_old = ks * (old_s - slip[k])
+                    tau, slip[k] = friction_traction(new_n, new_s, slip[k], kn, ks, mu)
+                    tn_new = normal_scalar(new_n, after, kn)
+                    ts_new = shear_scalar(new_s, after, ks) + after * tau
+                    if owned[e]:
+                        tn_old = normal_scalar(old_n, before, kn)
+                        ts_old = shear_scalar(old_s, before, ks) + before * tau_old
+                        held_old = 0.5 * (tn_old * old_n + shear_scalar(old_s, before, ks) * old_s) + (
+                            before * tau_old * tau_old / (2.0 * ks))
+                        held_new = 0.5 * (tn_new * new_n + shear_scalar(new_s, after, ks) * new_s) + (
+                            after * tau * tau / (2.0 * ks))
+                        work = 0.5 * ((tn_old + tn_new) * (new_n - old_n) + (ts_old + ts_new) * (new_s - old_s))
+                        dissipated += w * (work - (held_new - held_old))
+                    damage[k] = after
+                    dn[k], ds[k] = new_n, new_s
+                    full = full and after >= 1.0
+                    opened = opened and new_n >= 0.0
+                    point_force[k, 0] = w * (tn_new * nx + ts_new * tx)
+                    point_force[k, 1] = w * (tn_new * ny + ts_new * ty)
+                    if current_frame:
+                        q += w * (ts_new * new_n - tn_new * new_s)
+                    continue
+                if ratio > 1.0:
                     if after > before:
                         if owned[e]:
                             old_n = max(old[p + p], 0.0)
