@@ -16,8 +16,10 @@ if TYPE_CHECKING:
 def mesh_statistics(mesh: Mesh) -> list[str]:
     lengths = mesh.edge_lengths()
     grains = ", ".join(f"{k} {v}" for k, v in mesh.grains_per_material().items())
+    box = mesh.box_grains or {}
+    tessellated = ", ".join(f"{k} {v}" for k, v in box.items())
     return [
-        f"grains: {grains}",
+        f"grains: {grains} in the specimen; {tessellated} ({sum(box.values())}) in the tessellated box",
         f"cells: {len(mesh.cells)} triangles, {len(mesh.points)} vertices ({3 * len(mesh.cells)} per-cell nodes)",
         f"cohesive edges: intragranular {mesh.count(INTRAGRANULAR)}, grain boundary {mesh.count(GRAIN_BOUNDARY)}",
         f"boundary edges: borehole {mesh.count(BOREHOLE)}, outer {mesh.count(OUTER)}",

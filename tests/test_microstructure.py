@@ -20,7 +20,7 @@ def test_power_cells_tile_the_box_and_equal_weights_give_voronoi():
 
 
 def test_grain_areas_reproduce_fractions_and_sizes():
-    s = load_scene("paper-baseline")
+    s = load_scene("paper-baseline", ["microstructure.fractions_by='area'"])
     t = make_microstructure(s)
     areas, d = t.areas(), t.equivalent_diameters()
     box = np.prod(s.microstructure.box)
@@ -36,6 +36,21 @@ def test_grain_areas_reproduce_fractions_and_sizes():
         assert d[mine].mean() == pytest.approx(mineral.grain_size, rel=0.03)
         # A spread of sizes, as in grain-growth morphologies, not identical cells.
         assert 0.2 < d[mine].std() / d[mine].mean() < 0.5
+
+
+def test_fractions_by_count_give_the_studys_168_grains_109_feldspar_and_59_quartz():
+    """The paper presets read 65 / 35 % as shares of the grains: N = round(A / (pi/4 dbar^2)) with
+    dbar = 0.65 * 4 + 0.35 * 5 = 4.35 mm gives 2500 / 14.86 = 168.2 -> 168 grains, 0.65 * 168 =
+    109.2 -> 109 feldspar and 58.8 -> 59 quartz, the study's own counts. The grains fill the
+    box, and a quartz grain is on average (5/4)^2 the area of a feldspar grain."""
+    s = load_scene("paper-baseline")
+    assert s.microstructure.fractions_by == "count"
+    t = make_microstructure(s)
+    areas = t.areas()
+    assert len(t.grains) == 168 and np.bincount(t.mineral).tolist() == [109, 59]
+    assert areas.sum() == pytest.approx(np.prod(s.microstructure.box), rel=1e-9)
+    ratio = areas[t.mineral == 1].mean() / areas[t.mineral == 0].mean()
+    assert ratio == pytest.approx(25 / 16, rel=0.1)
 
 
 def test_same_seed_same_grains_other_seed_other_grains():

@@ -37,6 +37,8 @@ class Mesh:
     cell_edges: np.ndarray
     edge_cells: np.ndarray
     edge_kind: np.ndarray
+    #: Grains per material of the whole tessellated box, before the cut to the specimen.
+    box_grains: dict | None = None
 
     @property
     def cell_mineral(self) -> np.ndarray:
@@ -81,8 +83,9 @@ def build_mesh(scene: Scene) -> Mesh:
         materials = [m.name for m in scene.minerals]
     edges, cell_edges, edge_cells = topology.edges_of(cells)
     kind = topology.classify_edges(points, edges, edge_cells, cell_grain, g.center, g.inner_radius, 1e-6 * g.h_inner)
+    box = np.bincount(tess.mineral, minlength=len(materials))
     return Mesh(points, cells, cell_grain.astype(np.int32), grain_mineral, materials, edges, cell_edges, edge_cells,
-                kind)
+                kind, box_grains={name: int(n) for name, n in zip(materials, box)})
 
 
 __all__ = ["Mesh", "build_mesh", "INTRAGRANULAR", "GRAIN_BOUNDARY", "BOREHOLE", "OUTER"]

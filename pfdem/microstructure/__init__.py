@@ -33,13 +33,20 @@ def make_microstructure(scene: Scene) -> Tessellation:
         corners = np.array([[lo[0], lo[1]], [hi[0], lo[1]], [hi[0], hi[1]], [lo[0], hi[1]]])
         return Tessellation(corners, [np.arange(4)], np.zeros(1, int), lo, hi)
     diameters = [m.grain_size for m in scene.minerals]
-    return voronoi_polycrystal(fractions, diameters, lo, hi, scene.seed, min_edge=0.5 * g.h_inner)
+    return voronoi_polycrystal(fractions, diameters, lo, hi, scene.seed, min_edge=0.5 * g.h_inner,
+                               by_count=ms.fractions_by == "count")
 
 
-def assign_minerals(areas: np.ndarray, fractions: Sequence[float], seed: int) -> np.ndarray:
+def assign_minerals(areas: np.ndarray, fractions: Sequence[float], seed: int, by_count: bool = False) -> np.ndarray:
     """Minerals for grains of given areas: in a seeded random order, each grain goes to the
-    mineral furthest below its area share, so the fractions hold to about one grain's area."""
+    mineral furthest below its area share, so the fractions hold to about one grain's area;
+    ``by_count``: the fractions are shares of the grains, dealt out in a seeded random order."""
     rng = np.random.default_rng(seed)
+    if by_count:
+        from pfdem.microstructure.tessellation import split_by_largest_remainder
+
+        counts = split_by_largest_remainder(np.asarray(fractions, float), len(areas))
+        return rng.permutation(np.repeat(np.arange(len(counts)), counts))
     need = np.asarray(fractions, float) * areas.sum()
     mineral = np.empty(len(areas), int)
     for i in rng.permutation(len(areas)):

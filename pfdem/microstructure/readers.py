@@ -75,8 +75,10 @@ def read_tess(path: Path, scene: Scene) -> Tessellation:
             raise SceneError(f"{key} = \"{path}\": *group values must be 1..{len(scene.minerals)} "
                              "(one per [[minerals]] entry)")
     areas = np.array([polygon_area(vertices[g]) for g in grains])
-    mineral = groups if groups is not None else assign_minerals(areas, [m.area_fraction for m in scene.minerals],
-                                                                scene.seed)
+    if groups is None:
+        fractions = [m.area_fraction for m in scene.minerals]
+        groups = assign_minerals(areas, fractions, scene.seed, scene.microstructure.fractions_by == "count")
+    mineral = groups
     return Tessellation(vertices, grains, mineral, vertices.min(0), vertices.max(0))
 
 

@@ -6,13 +6,21 @@ equivalent-circle diameters (coefficient of variation ``DIAMETER_CV``) and are
 near-equiaxed: the Laguerre weights are driven until every cell has its target
 area while the seeds follow the cell centroids (Lloyd relaxation).
 
-Per mineral m with area fraction f_m and mean equivalent-circle diameter d_m in a
-box of area A, the number of grains is
+The minerals' fractions f_m are read one of two ways (``microstructure.fractions_by``):
 
-    N_m = round( f_m A / (pi/4 * d_m^2 * (1 + cv^2)) ),
+* ``"area"``: f_m is mineral m's share of the box's area A. With mean equivalent-circle
+  diameter d_m its number of grains is
 
-since E[d^2] = d_m^2 (1 + cv^2) for a lognormal diameter. The target areas of a
-mineral are rescaled to sum to f_m A, so the area fractions hold by construction.
+      N_m = round( f_m A / (pi/4 * d_m^2 * (1 + cv^2)) ),
+
+  since E[d^2] = d_m^2 (1 + cv^2) for a lognormal diameter, and the target areas of a
+  mineral are rescaled to sum to f_m A, so the area fractions hold by construction;
+* ``"count"``: f_m is mineral m's share of the grains, as a grain-growth generator such as
+  Neper sizes a tessellation: N = round( A / (pi/4 * dbar^2) ) grains of the count-weighted
+  mean diameter dbar = sum f_m d_m, N_m = f_m N by largest remainder. Each grain's target
+  area is pi/4 d^2 of its mineral's lognormal sample, all rescaled together to fill A, so the
+  minerals keep their sizes' ratio. The seed study's box (50 mm, 65 % feldspar of 4 mm, 35 %
+  quartz of 5 mm): dbar = 4.35 mm, N = 168, 109 feldspar and 59 quartz, as the study reports.
 """
 
 from __future__ import annotations
@@ -62,8 +70,28 @@ def polygon_area(xy: np.ndarray) -> float:
 
 
 def grain_counts(fractions: Sequence[float], diameters: Sequence[float], box_area: float) -> np.ndarray:
+    """Grains per mineral when the fractions are area fractions (module docstring)."""
     mean_area = np.pi / 4 * np.asarray(diameters) ** 2 * (1 + DIAMETER_CV**2)
     return np.maximum(1, np.rint(np.asarray(fractions) * box_area / mean_area)).astype(int)
+
+
+def grain_counts_by_number(fractions: Sequence[float], diameters: Sequence[float], box_area: float) -> np.ndarray:
+    """Grains per mineral when the fractions are shares of the grains (module docstring):
+    N = round(A / (pi/4 dbar^2)), dbar = sum f_m d_m, split as f_m N by largest remainder."""
+    f = np.asarray(fractions, float)
+    mean_d = float(f @ np.asarray(diameters, float))
+    total = max(len(f), int(round(box_area / (np.pi / 4 * mean_d**2))))
+    return split_by_largest_remainder(f, total)
+
+
+def split_by_largest_remainder(fractions: np.ndarray, total: int) -> np.ndarray:
+    """Whole numbers n_m summing to ``total`` with n_m close to f_m total (each at least 1 when
+    possible): the floors, then one more for the largest remainders."""
+    share = np.asarray(fractions, float) / np.sum(fractions) * total
+    counts = np.floor(share).astype(int)
+    for m in np.argsort(-(share - counts), kind="stable")[: total - counts.sum()]:
+        counts[m] += 1
+    return counts
 
 
 def lognormal_diameters(n: int, mean: float, rng: np.random.Generator) -> np.ndarray:
@@ -75,21 +103,24 @@ def lognormal_diameters(n: int, mean: float, rng: np.random.Generator) -> np.nda
 
 
 def voronoi_polycrystal(fractions: Sequence[float], diameters: Sequence[float], lo: Sequence[float],
-                        hi: Sequence[float], seed: int, min_edge: float = 0.0) -> Tessellation:
+                        hi: Sequence[float], seed: int, min_edge: float = 0.0, by_count: bool = False) -> Tessellation:
     """Grains of the box [lo, hi] for minerals with the given area fractions and mean diameters.
 
     ``min_edge`` (m): grain-boundary segments shorter than this are collapsed
-    (Neper's regularisation), so the mesh needs no elements smaller than it.
+    (Neper's regularisation), so the mesh needs no elements smaller than it. ``by_count``:
+    the fractions are shares of the grains, not of the area (module docstring).
     """
     lo, hi = np.asarray(lo, float), np.asarray(hi, float)
     box_area = float(np.prod(hi - lo))
     rng = np.random.default_rng(seed)
-    counts = grain_counts(fractions, diameters, box_area)
+    counts = (grain_counts_by_number if by_count else grain_counts)(fractions, diameters, box_area)
     mineral = np.repeat(np.arange(len(counts)), counts)
     target = np.empty(len(mineral))
     for m, (n, d) in enumerate(zip(counts, diameters)):
         a = np.pi / 4 * lognormal_diameters(n, d, rng) ** 2
-        target[mineral == m] = a * fractions[m] * box_area / a.sum()
+        target[mineral == m] = a if by_count else a * fractions[m] * box_area / a.sum()
+    if by_count:
+        target *= box_area / target.sum()
     order = rng.permutation(len(mineral))
     mineral, target = mineral[order], target[order]
     points = lo + rng.random((len(mineral), 2)) * (hi - lo)
