@@ -87,6 +87,39 @@ def crushed_radius(r_all: np.ndarray, r_broken: np.ndarray, inner: float, outer:
     return float(limits[k]) if k > 0 else 0.0
 
 
+def path_preference(length: np.ndarray, grain_boundary: np.ndarray, broken: np.ndarray, radius: np.ndarray,
+                    crushed: float, comm: MPI.Comm) -> dict:
+    """How much the cracks outside the crushed zone prefer grain boundaries (collective).
+
+    Over this rank's edges whose midpoint radius is at least ``crushed`` (all of them without a
+    crushed zone), with L the edge lengths summed by kind (gb, in) and broken (b):
+
+    - ``intergranular_fraction_outside_crushed`` = L_b,gb / (L_b,gb + L_b,in);
+    - ``grain_boundary_debonded_fraction`` = L_b,gb / L_gb, the share of the boundaries broken;
+    - ``intragranular_broken_fraction`` = L_b,in / L_in;
+    - ``gb_preference``, the odds ratio of the broken length's grain-boundary share against the
+      share of the length available: (L_b,gb / L_b,in) / (L_gb / L_in), which is the ratio of the
+      two broken fractions above; 1 = no preference, None where no intragranular edge broke.
+
+    The sums run over every rank's owned edges, reduced once.
+    """
+    out = radius >= crushed
+    gb = np.asarray(grain_boundary, bool)
+    sums = np.array([length[out & gb & broken].sum(), length[out & ~gb & broken].sum(),
+                     length[out & gb].sum(), length[out & ~gb].sum()], float)
+    if comm.size > 1:
+        sums = comm.allreduce(sums, op=MPI.SUM)
+    broken_gb, broken_in, all_gb, all_in = (float(x) for x in sums)
+
+    def share(a, b):
+        return a / b if b > 0 else 0.0
+
+    debonded, cut = share(broken_gb, all_gb), share(broken_in, all_in)
+    return {"intergranular_fraction_outside_crushed": share(broken_gb, broken_gb + broken_in),
+            "grain_boundary_debonded_fraction": debonded, "intragranular_broken_fraction": cut,
+            "gb_preference": debonded / cut if cut > 0 else None}
+
+
 def _send_to_owners(comm, keys: np.ndarray, *columns: np.ndarray):
     """Send each row (key, columns...) to rank ``key % size``; returns what this rank received, by source."""
     size = comm.size
