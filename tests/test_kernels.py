@@ -470,3 +470,29 @@ def test_merge_sorted_is_the_sorted_union_with_the_new_entries_first_on_ties():
         out, key = arrays.merge_sorted(a, a_key, b, b_key)
         order = np.lexsort((np.r_[np.ones(n), np.zeros(m)], np.r_[a_key, b_key]))  # by key, b first
         assert np.array_equal(key, np.r_[a_key, b_key][order]) and np.array_equal(out, np.r_[a, b][order])
+
+
+def test_the_hole_area_sums_exactly_however_far_the_wall_is_blown():
+    """The wall's area terms are summed as integers (the same total on any partition). A wall blown
+    to 50 times its radius, 2,500 times the drilled area, needs more than 64 bits in units of
+    2^-52 of that area: the high and low sums still give it, and any split of the edges gives the
+    same total to the bit."""
+    from pfdem.solver.kernels.borehole import hole_area_units
+
+    rng = np.random.default_rng(5)
+    a = 1.6e-3
+    unit = np.pi * a**2 * 2.0**-52
+    angle = np.sort(rng.uniform(0, 2 * np.pi, 400))[::-1]  # clockwise, as the wall edges run
+    radius = 50 * a * rng.uniform(0.9, 1.1, 400)
+    x = np.column_stack([radius * np.cos(angle), radius * np.sin(angle)])
+    wall = np.column_stack([np.arange(400), np.roll(np.arange(400), -1)])
+    hi, lo = hole_area_units(np.zeros_like(x), x, wall, np.ones(400, bool), 0.0, 0.0, unit)
+    area = float(int(hi) * 2**32 + int(lo)) * unit
+    xa, xb = x[wall[:, 0]], x[wall[:, 1]]
+    exact = -0.5 * np.sum(xa[:, 0] * xb[:, 1] - xb[:, 0] * xa[:, 1])
+    assert area / (np.pi * a**2) > 2000 and area == pytest.approx(exact, rel=1e-12)
+    assert abs(area / unit) > 2.0**63  # beyond a single int64
+    for part in (np.arange(400) % 2 == 0, np.arange(400) < 123):
+        h1, l1 = hole_area_units(np.zeros_like(x), x, wall, part, 0.0, 0.0, unit)
+        h2, l2 = hole_area_units(np.zeros_like(x), x, wall, ~part, 0.0, 0.0, unit)
+        assert (int(h1) + int(h2)) * 2**32 + int(l1) + int(l2) == int(hi) * 2**32 + int(lo)

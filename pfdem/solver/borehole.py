@@ -65,13 +65,16 @@ class BoreholeWall:
         """The local cells with a node on the loaded wall."""
         return np.flatnonzero(np.isin(self.cell_nodes, self.nodes).any(1))
 
-    def area_units(self, u: np.ndarray, centre: Sequence[float], unit: float) -> int:
-        """This rank's share of the hole's area from the current wall, in integer units of ``unit``.
+    def area_units(self, u: np.ndarray, centre: Sequence[float], unit: float) -> tuple[int, int]:
+        """This rank's share of the hole's area from the current wall, in integer units of ``unit``,
+        as the (high, low) int64 sums of :func:`pfdem.solver.kernels.borehole.hole_area_units`:
+        the area is (high 2^32 + low) unit.
 
         The wall edges run clockwise around the hole, so the area is -1/2 sum (x_a y_b - x_b y_a)
         with coordinates about the centre.
         """
-        return int(kernels.hole_area_units(u, self.X, self.area_nodes, self.area_counted, centre[0], centre[1], unit))
+        hi, lo = kernels.hole_area_units(u, self.X, self.area_nodes, self.area_counted, centre[0], centre[1], unit)
+        return int(hi), int(lo)
 
     def pressure_forces(self, u: np.ndarray, p: float, f: np.ndarray) -> np.ndarray:
         """Add the pressure p on the current wall to f: each edge node gets -p (L/2) n_out =

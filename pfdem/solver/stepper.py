@@ -10,7 +10,7 @@ all ranks once (:mod:`pfdem.solver.timestep`). The energies (:mod:`pfdem.solver.
 sum the external work on the borehole wall, the dissipation of damage, damping and friction.
 
 Each step makes one ghost exchange (u) and, for the JWL load or with contact, one
-reduction of three integers: the borehole area and contact's search decisions, so that
+reduction of four integers: the borehole area and contact's search decisions, so that
 every rank rebuilds its candidate list at the same steps and the free-edge masks travel
 only after one changed (:meth:`Simulation.step_reduction`). Until the first edge is fully
 damaged, contact adds one reduction per step (whether to switch on). A serial run makes no
@@ -168,20 +168,20 @@ class Simulation:
                        contact_needs: tuple[bool, bool] | None = None) -> tuple[float, tuple[bool, bool] | None]:
         """The step's one reduction: the borehole's area (with a JWL load) and contact's two
         search decisions (rebuild, exchange the masks: each rank's, or-ed), in one Allreduce of
-        three int64. The area is summed exactly: each wall edge's term in units of area_unit as
-        an int64, so the total is the same to the last bit however the edges are partitioned.
-        Returns the area (0 without a JWL load) and the decisions (None without contact). A
-        serial run, or one with neither, makes no call."""
+        four int64. The area is summed exactly: each wall edge's term in units of area_unit, as
+        the high and low parts of int64 sums, so the total is the same to the last bit however
+        the edges are partitioned. Returns the area (0 without a JWL load) and the decisions
+        (None without contact). A serial run, or one with neither, makes no call."""
         uses_volume = self.load.uses_volume
-        units = self.model.wall.area_units(u, self.scene.geometry.center, self.area_unit) if uses_volume else 0
+        hi, lo = self.model.wall.area_units(u, self.scene.geometry.center, self.area_unit) if uses_volume else (0, 0)
         if self.comm.size > 1 and (uses_volume or contact_needs is not None):
             rebuild, masks = contact_needs if contact_needs is not None else (False, False)
-            buf = np.array([units, rebuild, masks], np.int64)
+            buf = np.array([hi, lo, rebuild, masks], np.int64)
             self.comm.Allreduce(MPI.IN_PLACE, buf, op=MPI.SUM)
-            units = int(buf[0])
+            hi, lo = int(buf[0]), int(buf[1])
             if contact_needs is not None:
-                contact_needs = (bool(buf[1]), bool(buf[2]))
-        return (float(units) * self.area_unit if uses_volume else 0.0), contact_needs
+                contact_needs = (bool(buf[2]), bool(buf[3]))
+        return (float(hi * 2**32 + lo) * self.area_unit if uses_volume else 0.0), contact_needs
 
     def energies(self, state: StepState) -> Energies:
         """The global energies at ``state`` (collective); the first call, at t = 0, sets K_0."""
@@ -218,7 +218,7 @@ class Simulation:
         scene, m = self.scene, self.model
         dt, nsteps = self.dt, self.nsteps
         g = scene.geometry
-        # 2^-52 of the drilled area per unit: exact int64 sums up to ~2000 times that area.
+        # 2^-52 of the drilled area per unit: exact integer sums far beyond any hole (kernels.borehole).
         self.area_unit = math.pi * max(g.inner_radius, 1e-9) ** 2 * 2.0**-52
         self.area0, _ = self.step_reduction(np.zeros_like(m.X))  # the drilled area (JWL load)
         u = np.zeros((m.nnodes, 2))

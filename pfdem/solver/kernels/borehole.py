@@ -25,18 +25,25 @@ def wall_work(hole_nodes: np.ndarray, counted: np.ndarray, ext_old: np.ndarray, 
 
 @njit(**FAST)
 def hole_area_units(u: np.ndarray, X: np.ndarray, hole_nodes: np.ndarray, counted: np.ndarray, cx: float, cy: float,
-                    unit: float) -> int:
-    """The borehole area in integer units of ``unit``: sum over counted wall edges a->b of
-    round(-1/2 (x_a y_b - x_b y_a) / unit), coordinates about the centre (an exact sum)."""
-    total = 0
+                    unit: float) -> tuple[int, int]:
+    """The borehole area in integer units of ``unit``: the sum over counted wall edges a->b of
+    q = round(-1/2 (x_a y_b - x_b y_a) / unit), coordinates about the centre, exactly, as two
+    int64 sums: of each q's high part floor(q / 2^32) and of its low part q - 2^32 floor(q / 2^32)
+    (so the total is hi 2^32 + lo, whatever the order, and a wall blown far from the hole
+    cannot overflow 64 bits)."""
+    hi = 0
+    lo = 0
     for e in range(hole_nodes.shape[0]):
         if not counted[e]:
             continue
         a, b = hole_nodes[e, 0], hole_nodes[e, 1]
         xa, ya = X[a, 0] + u[a, 0] - cx, X[a, 1] + u[a, 1] - cy
         xb, yb = X[b, 0] + u[b, 0] - cx, X[b, 1] + u[b, 1] - cy
-        total += np.int64(np.rint(-0.5 * (xa * yb - xb * ya) / unit))
-    return total
+        q = np.rint(-0.5 * (xa * yb - xb * ya) / unit)
+        high = np.floor(q / 4294967296.0)
+        hi += np.int64(high)
+        lo += np.int64(q - high * 4294967296.0)
+    return hi, lo
 
 
 @njit(**FAST)
