@@ -17,10 +17,10 @@ FRAGILE_GB = ["interfaces.grain_boundary.tensile_strength=1e3", "interfaces.grai
               "interfaces.grain_boundary.mode_I_energy=1e-6", "interfaces.grain_boundary.mode_II_energy=1e-6"]
 
 
-def one_edge(u, kn, ks, tn0, ts0, g, tan_phi=0.0, mu=0.0, damage=None, slip=None, steps=1, path=None):
+def one_edge(u, kn, ks, tn0, ts0, g, tan_phi=0.0, mu=0.0, damage=None, slip=None, steps=1, path=None, reach=0.5):
     """One straight edge of length 1 mm along x between nodes (0, 1) of cell A and (2, 3) of cell
     B, the jump u_B - u_A at both points taken from rest to ``u`` (2,) in ``steps`` equal
-    increments, or along ``path`` (k, 2). Returns (t_n, t_s, damage, slip, dissipated) at the
+    increments, or along ``path`` (k, 2); it breaks beyond ``reach`` mm. Returns (t_n, t_s, damage, slip, dissipated) at the
     end, tractions in Pa."""
     node_a, node_b = np.array([[0, 1]]), np.array([[2, 3]])
     n, t = np.array([[0.0, 1.0]]), np.array([[1.0, 0.0]])
@@ -38,7 +38,7 @@ def one_edge(u, kn, ks, tn0, ts0, g, tan_phi=0.0, mu=0.0, damage=None, slip=None
         out = cohesive.cohesive_forces(x, np.arange(1), node_a, node_b, n, t, np.full(1, 1e-3), False,
                                        np.array([[kn, ks]]), np.zeros(1, np.int8), table, damage, dn, ds,
                                        np.ones(1, bool), mode, point_force, couple, np.zeros((2, 1), np.int64),
-                                       slip, mu)
+                                       slip, mu, reach)
         lost += out[0]
     w = 0.5e-3  # each point's weight L / 2
     return point_force[0, 1] / w, point_force[0, 0] / w, damage, slip, lost
@@ -92,10 +92,56 @@ def test_an_edge_too_soft_for_its_energy_fails_at_once_dissipating_what_it_held(
     at initiation, t0^2 / (2 K) = 6.7 kJ/m^2, is far above G: the point fails at once."""
     k, t0, g = 3e10, 20e6, 0.5
     assert t0**2 / (2 * k) > g
-    _, _, damage, _, lost = one_edge([0.0, 1.001 * t0 / k], k, k, t0, 2 * t0, g, steps=50)
+    # it fails 0.67 mm open: a reach beyond that leaves the failure to the law
+    _, _, damage, _, lost = one_edge([0.0, 1.001 * t0 / k], k, k, t0, 2 * t0, g, steps=50, reach=10.0)
     assert (damage == 1.0).all()
     held = 0.5 * k * (t0 / k) ** 2  # J/m^2 held when it failed
     assert lost == pytest.approx(2 * 0.5e-3 * held, rel=0.03)
+
+
+def hinged_edge(angles, kn=1e12, strength=1e12, reach=0.5):
+    """An edge of 1 mm along x, face A fixed, face B hinged at point 0 and swung open by each of
+    ``angles`` (rad) in turn, its frame the current one. Returns per angle (|point forces|,
+    dissipated, released count), and the energy the edge held after each pass."""
+    node_a, node_b = np.array([[0, 1]]), np.array([[2, 3]])
+    n, t = np.array([[0.0, 1.0]]), np.array([[1.0, 0.0]])
+    length = 1e-3
+    table = np.array([[strength, strength, 1e9, 1e9, 0.0]])
+    damage, dn, ds, slip = np.zeros(2), np.zeros(2), np.zeros(2), np.zeros(2)
+    mode, point_force, couple = np.full(2, -1, np.int8), np.zeros((2, 2)), np.zeros((1, 2))
+    stiffness, owned = np.array([[kn, kn]]), np.ones(1, bool)
+    X = np.array([[0.0, 0.0], [length, 0.0], [0.0, 0.0], [length, 0.0]])
+    rows, held = [], []
+    for angle in angles:
+        x = X.copy()
+        x[3] = length * np.array([np.cos(angle), np.sin(angle)])
+        lost, _, released = cohesive.cohesive_forces(
+            x - X, np.arange(1), node_a, node_b, n, t, np.full(1, length), True, stiffness, np.zeros(1, np.int8),
+            table, damage, dn, ds, owned, mode, point_force, couple, np.zeros((2, 1), np.int64), slip, 0.0, reach)
+        rows.append((np.abs(point_force).max() + np.abs(couple).max(), lost, released))
+        held.append(cohesive.cohesive_energy(dn, ds, damage, stiffness, np.full(1, length), owned, slip, 0.0))
+    return rows, held, damage
+
+
+def test_an_edge_swung_past_its_reach_breaks_and_leaves_with_what_it_held():
+    """A face hinged open like a door: point 1 parts by 2 L sin(theta / 2), which passes L / 2 at
+    theta = 28.96 deg. Up to there the unbreakable edge holds the elastic energy of its
+    separations; beyond it the edge breaks, dissipating exactly what it held, and carries no
+    force however far the face swings on (as it neared 180 deg, the mid-line of the two faces
+    would shrink to nothing and its frame turn over, reading the opening as a full compression)."""
+    angles = np.radians(np.arange(1.0, 180.0, 1.0))
+    rows, held, damage = hinged_edge(angles)
+    breaks = int(np.argmax([released for *_, released in rows]))
+    assert np.degrees(angles[breaks]) == pytest.approx(29.0)  # the first whole degree past 28.96
+    assert all(force > 0 and lost == 0.0 for force, lost, _ in rows[:breaks])
+    force, lost, _ = rows[breaks]
+    assert held[breaks - 1] > 0 and lost == pytest.approx(held[breaks - 1], rel=1e-12)
+    assert all(force == 0.0 and released == 1 for force, _, released in rows[breaks:])
+    assert sum(lost for _, lost, _ in rows[breaks + 1:]) == 0.0 and held[-1] == 0.0
+    assert (damage == 1.0).all()
+    # A reach beyond the swing keeps the edge whole: it never breaks.
+    whole, _, intact = hinged_edge(angles[:60], reach=10.0)
+    assert all(released == 0 for *_, released in whole) and (intact == 0.0).all()
 
 
 @pytest.mark.parametrize("mu", [0.3, 0.6])

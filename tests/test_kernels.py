@@ -113,9 +113,10 @@ def test_spinning_triangle_keeps_zero_stress_energy_and_angular_momentum():
     assert abs(momentum - l0) < 1e-9 * abs(l0)
 
 
-def edge_pass(u, node_a, node_b, n, t, length, current_frame, kn, ks, tn0, ts0, g, damage, dn, ds, mode):
+def edge_pass(u, node_a, node_b, n, t, length, current_frame, kn, ks, tn0, ts0, g, damage, dn, ds, mode, reach=0.5):
     """Run the cohesive edge pass over edges with one law (t_n0, t_s0, G_I = G_II = g) and per-edge
-    penalties. Returns (point forces, couples, the kernel's return values)."""
+    penalties, each breaking beyond ``reach`` times its length. Returns (point forces, couples,
+    the kernel's return values)."""
     ne = len(node_a)
     stiffness = np.column_stack([np.broadcast_to(kn, ne), np.broadcast_to(ks, ne)]).astype(float)
     table = np.array([[tn0, ts0, g, g, 0.0]])
@@ -123,7 +124,7 @@ def edge_pass(u, node_a, node_b, n, t, length, current_frame, kn, ks, tn0, ts0, 
     out = cohesive.cohesive_forces(u, np.arange(ne), node_a, node_b, n, t, np.broadcast_to(length, ne).astype(float),
                                   current_frame, stiffness, np.zeros(ne, np.int8), table, damage, dn, ds,
                                   np.ones(ne, bool), mode, point_force, couple, np.zeros((2, ne), np.int64),
-                                  np.zeros(2 * ne), 0.0)
+                                  np.zeros(2 * ne), 0.0, reach)
     return point_force, couple, out
 
 
@@ -228,6 +229,9 @@ def mixed_edges(rng, ne):
     common = rng.normal(size=(ne, 2, 2)) * 1e-5
     u[node_a] += common
     u[node_b] += common
+    # and a few whose faces have parted by a fraction of their length: beyond their reach
+    far = rng.random(ne) < 0.03
+    u[node_b[far]] += rng.normal(size=(far.sum(), 2, 2)) * 2e-4
     damage = np.where(rng.random(2 * ne) < 0.5, 0.0, rng.random(2 * ne))
     damage[rng.random(2 * ne) < 0.2] = 1.0
     full_edges = rng.random(ne) < 0.1
@@ -236,7 +240,7 @@ def mixed_edges(rng, ne):
     dn, ds = rng.normal(size=(2, 2 * ne)) * 1e-8
     length = rng.uniform(0.5e-4, 2e-4, ne)
     return dict(u=u, node_a=node_a, node_b=node_b, normal=n, tangent=t, length=length, stiffness=stiffness,
-                law=law_row, table=table, damage=damage, dn=dn, ds=ds, owned=rng.random(ne) < 0.8)
+                law=law_row, table=table, damage=damage, dn=dn, ds=ds, owned=rng.random(ne) < 0.8, far=far)
 
 
 def edge_by_edge_pass():
@@ -276,7 +280,7 @@ def test_the_blocked_edge_pass_is_the_edge_by_edge_pass_to_the_bit(current_frame
         lost, n_full, n_released = kernel(
             e["u"], active, e["node_a"], e["node_b"], e["normal"], e["tangent"], e["length"], current_frame,
             e["stiffness"], e["law"], e["table"], st["damage"], st["dn"], st["ds"], e["owned"], st["init_mode"],
-            st["point_force"], st["couple"], events, st["slip"], mu)
+            st["point_force"], st["couple"], events, st["slip"], mu, 0.5)
         return st, lost, list(events[0, :n_full]), list(events[1, :n_released])
 
     blocked, lost, full, released = run(cohesive.cohesive_forces)
@@ -291,6 +295,12 @@ def test_the_blocked_edge_pass_is_the_edge_by_edge_pass_to_the_bit(current_frame
     runs = np.diff(np.flatnonzero(np.diff(np.concatenate([[0], keep, [0]]))))[::2]
     assert runs.min() < cohesive.SHORT_RUN and runs.max() > cohesive.EDGE_BLOCK
     assert np.isnan(blocked["point_force"][~np.repeat(keep, 2)]).all()
+    # the edges parted beyond their reach broke: fully damaged, free of force, ready to leave
+    far = np.flatnonzero(edges["far"] & keep & (np.linalg.norm(edges["u"][edges["node_b"]] - edges["u"][edges["node_a"]],
+                                                                axis=2).max(axis=1) > 0.5 * edges["length"]))
+    assert len(far) > 0 and np.isin(far, released).all()
+    assert (blocked["damage"].reshape(-1, 2)[far] == 1.0).all()
+    assert (blocked["point_force"].reshape(-1, 4)[far] == 0.0).all()
 
 
 def test_current_frame_cohesive_edge_is_blind_to_rigid_rotation():

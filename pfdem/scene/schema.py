@@ -132,6 +132,9 @@ class Interfaces:
     criterion: str = key("maxs", one_of("maxs", "mohr-coulomb"), "damage initiation criterion")
     on_failure: str = key("contact", one_of("contact", "delete"),
                           "a fully damaged edge: its faces go to contact, or it is deleted (transmits nothing)")
+    separation_limit: float = key(0.5, positive(),
+                                  "an edge whose faces separate at a point by more than this fraction of its "
+                                  "length breaks outright (its frame is no longer defined)")
     intragranular: CohesiveParameters = key(factory=CohesiveParameters, doc="edges inside a grain")
     grain_boundary: CohesiveParameters = key(factory=CohesiveParameters, doc="edges between grains")
 

@@ -132,6 +132,10 @@ def warnings(scene: Scene) -> list[str]:
     default penalty (:func:`pfdem.laws.cohesive.penalty_stiffness`, ``K = stiffness_factor
     * E / h``) the smallest K on the mesh comes from the softest mineral and the largest
     element size (``h_outer``).
+
+    Reach: an edge breaks outright once its faces part by more than ``separation_limit`` times
+    its length. A law whose separation at initiation, t0 / K, or at full damage, 2 G / t0,
+    passes that on the smallest edges (``h_inner``) is cut short there: warned of.
     """
     from pfdem.laws.cohesive import penalty_stiffness
 
@@ -158,6 +162,16 @@ def warnings(scene: Scene) -> list[str]:
                 stiffness = penalty_stiffness(it.stiffness_factor, e_min, h_max)
                 where, remedy_key = f" at E = {e_min:.3g} Pa, h = {h_max:.3g} m", "stiffness_factor"
             stored = t0**2 / (2 * stiffness)
+            used = max(stiffness, t0**2 / min(p.mode_I_energy, p.mode_II_energy)) if (
+                it.consistency == "raise") else stiffness
+            completes = t0 / used if energy <= stored and it.consistency == "brittle" else max(t0 / used,
+                                                                                            2 * energy / t0)
+            reach = it.separation_limit * scene.geometry.h_inner
+            if completes > reach:
+                out.append(
+                    f"interfaces.{kind} mode {mode} ({what}): the law completes at a separation of {completes:.3g} m, "
+                    f"beyond interfaces.separation_limit x geometry.h_inner = {reach:.3g} m: such edges break "
+                    f"outright before their law has run its course (docs/theory.md)")
             if energy > stored:
                 continue
             needed = t0**2 / (2 * energy)

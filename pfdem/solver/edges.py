@@ -103,6 +103,8 @@ class CohesiveEdges:
         self._parameters(scene.interfaces, np.minimum(youngs_modulus[ca], youngs_modulus[cb]))
         #: Coulomb friction of the damaged faces (contact's coefficient: the crack's faces are contact's).
         self.friction = scene.contact.friction
+        #: An edge separated at a point by more than reach * L breaks (kernels.cohesive_forces).
+        self.reach = scene.interfaces.separation_limit
         # State per integration point (2 per edge: k = 2 e + p).
         self.damage = np.zeros(2 * self.count)
         self.dn = np.zeros(2 * self.count)  # separations at the last force evaluation
@@ -175,7 +177,7 @@ class CohesiveEdges:
         out = kernels.cohesive_forces(u, edges, self.node_a, self.node_b, self.normal, self.tangent, self.length,
                                       corotational, self.stiffness, self.law, self.law_table, self.damage, self.dn,
                                       self.ds, self.owned, self.init_mode, self.point_force, self.couple, self.events,
-                                      self.slip, self.friction)
+                                      self.slip, self.friction, self.reach)
         self.n_full, self.n_open = out[1], out[2]
         return out
 
@@ -193,9 +195,10 @@ class CohesiveEdges:
         return new
 
     def release(self) -> np.ndarray:
-        """Take the fully damaged, open edges (D = 1, d_n >= 0 at both points) out of the cohesive
-        kernel and return them: their faces are free edges for contact from now on. Their stored
-        energy is zero (no tension, no shear spring left, no compression), so nothing is lost."""
+        """Take the fully damaged, open edges (D = 1, d_n >= 0 at both points) and those broken
+        beyond their reach out of the cohesive kernel and return them: their faces are free edges
+        for contact from now on. Their stored energy is zero (no tension, no shear spring left, no
+        compression; a broken edge's was dissipated as it broke), so nothing is lost."""
         out = self.events[1, :self.n_open].copy()
         self.n_open = 0
         self._leave(out)

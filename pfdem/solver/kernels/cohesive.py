@@ -118,15 +118,16 @@ _F8 = "float64[::1]"
 
 
 @vectorised(f"void(int64, int64, {_F8}, {_F8}, {_F8}, boolean, {_F8}, int8[::1], UniTuple(float64, 6), boolean, "
-            f"{_F8}, {_F8}, {_F8}, {_F8}, {_F8}, {', '.join([_F8] * 6)}, boolean[::1])")
+            f"{_F8}, {_F8}, {_F8}, {_F8}, {_F8}, {', '.join([_F8] * 6)}, boolean[::1], float64)")
 def _elastic_edges(first, count, normal, tangent, length, current_frame, stiffness, law, strengths, friction, damage,
-                   dn, ds, point_force, couple, jx0, jy0, jx1, jy1, hx, hy, hard):
+                   dn, ds, point_force, couple, jx0, jy0, jx1, jy1, hx, hy, hard, reach2):
     """The forces and separations of :func:`cohesive_forces` for edges first .. first + count - 1
     at their present damage, from their :func:`_edge_jumps` (jx0 .. hy). On return jx0, jy0,
     jx1, jy1 hold the previous separations (d_n, d_s at points 0 and 1) and ``hard[j]`` says
     whether the edge needs the damage path: beyond strength at a point
     (:func:`pfdem.laws.cohesive.beyond_strength`, with the Mohr-Coulomb shear strength), fully
-    damaged, or damaged with friction on (its faces' Coulomb traction needs the full law).
+    damaged, damaged with friction on (its faces' Coulomb traction needs the full law), or
+    separated beyond its reach at a point, |d|^2 > ``reach2`` L^2.
     ``strengths`` are the (t_n0, t_s0, tan phi) of law rows 0 and 1 (of a table of one or two
     rows), picked by ``law[e]`` (a read from the table through law[e] would stop the
     vectorisation: its bounds are unknown). ``normal``, ``tangent``,
@@ -150,6 +151,8 @@ def _elastic_edges(first, count, normal, tangent, length, current_frame, stiffne
         n1 = jx1[jj] * nx + jy1[jj] * ny
         s1 = jx1[jj] * tx + jy1[jj] * ty
         d0, d1 = damage[e2], damage[e2 + U1]
+        reach_l2 = reach2 * length[e] * length[e]
+        far = (jx0[jj] * jx0[jj] + jy0[jj] * jy0[jj] > reach_l2) | (jx1[jj] * jx1[jj] + jy1[jj] * jy1[jj] > reach_l2)
         point_force[e4], point_force[e4 + U1] = _point_force(n0, s0, d0, kn, ks, w, nx, ny, tx, ty)
         point_force[e4 + U2], point_force[e4 + U2 + U1] = _point_force(n1, s1, d1, kn, ks, w, nx, ny, tx, ty)
         q = 0.0
@@ -168,7 +171,7 @@ def _elastic_edges(first, count, normal, tangent, length, current_frame, stiffne
         hard[jj] = (kn * max(n0, 0.0) > tn0) | (kn * max(n1, 0.0) > tn0) | (
             ks * abs(s0) > shear_strength(n0, kn, ts0, tan_phi)) | (
             ks * abs(s1) > shear_strength(n1, kn, ts0, tan_phi)) | ((d0 >= 1.0) & (d1 >= 1.0)) | (
-            friction & ((d0 > 0.0) | (d1 > 0.0)))
+            friction & ((d0 > 0.0) | (d1 > 0.0))) | far
 
 
 @njit(**FAST)
@@ -176,7 +179,7 @@ def cohesive_forces(u: np.ndarray, active: np.ndarray, node_a: np.ndarray, node_
                     tangent: np.ndarray, length: np.ndarray, current_frame: bool, stiffness: np.ndarray,
                     law: np.ndarray, table: np.ndarray, damage: np.ndarray, dn: np.ndarray, ds: np.ndarray,
                     owned: np.ndarray, init_mode: np.ndarray, point_force: np.ndarray, couple: np.ndarray,
-                    events: np.ndarray, slip: np.ndarray, mu: float) -> tuple[float, int, int]:
+                    events: np.ndarray, slip: np.ndarray, mu: float, reach: float) -> tuple[float, int, int]:
     """Damage update and forces of the listed cohesive edges, left per integration point.
 
     Points at the two end nodes (p = 0, 1), weight w = L / 2; d = u_B - u_A, d_n = d.n,
@@ -208,6 +211,15 @@ def cohesive_forces(u: np.ndarray, active: np.ndarray, node_a: np.ndarray, node_
     both points too: ready to leave the kernel); their ids are listed in ``events[0]`` and
     ``events[1]`` (each of length >= the number of listed edges). When a point's damage first starts,
     ``init_mode`` records which MAXS term reached 1: 0 tensile, 1 shear.
+
+    An edge whose faces have separated at a point by more than ``reach`` times its length,
+    |d_p| > reach L, is broken outright: its faces are too far apart for a frame built from
+    them to mean anything (as a hinged edge swings open, its mid-line shortens and at last
+    turns over, which would read as a full compression). Both its points take D = 1, its
+    state is zeroed (d_n = d_s = slip = 0, no force, no couple), the owned edge dissipates the
+    energy its points held after the last pass (the same terms as the energy held,
+    :func:`cohesive_energy`), and the edge is listed as fully damaged (if it was not) and as
+    ready to leave the kernel, whatever the sign of its d_n.
 
     ``normal``, ``tangent``, ``length``, ``stiffness``, ``damage``, ``dn``, ``ds``, ``point_force`` and
     ``couple`` must be writable, C-ordered float64 arrays and ``law`` int8, as the model keeps
@@ -246,7 +258,7 @@ def cohesive_forces(u: np.ndarray, active: np.ndarray, node_a: np.ndarray, node_
             _edge_jumps(u, node_a, node_b, first, count, scratch)
             _elastic_edges(np.int64(first), np.int64(count), flat_n, flat_t, length, current_frame, flat_k, law,
                            strengths, friction, damage, dn, ds, flat_force, flat_couple, jx0, jy0, jx1, jy1, hx, hy,
-                           hard)
+                           hard, reach * reach)
         for j in range(count):
             if blocked and not hard[j]:
                 continue
@@ -261,15 +273,40 @@ def cohesive_forces(u: np.ndarray, active: np.ndarray, node_a: np.ndarray, node_
             was_full = damage[e2] >= 1.0 and damage[e2 + U1] >= 1.0
             a0, a1 = np.uint64(node_a[e, 0]), np.uint64(node_a[e, 1])
             b0, b1 = np.uint64(node_b[e, 0]), np.uint64(node_b[e, 1])
+            w = 0.5 * length[e]
+            kn, ks = stiffness[e, 0], stiffness[e, 1]
+            reach_l2 = reach * reach * length[e] * length[e]
+            gx0, gy0 = u[b0, 0] - u[a0, 0], u[b0, 1] - u[a0, 1]
+            gx1, gy1 = u[b1, 0] - u[a1, 0], u[b1, 1] - u[a1, 1]
+            gap0, gap1 = gx0 * gx0 + gy0 * gy0, gx1 * gx1 + gy1 * gy1
+            if gap0 > reach_l2 or gap1 > reach_l2:
+                # Broken beyond its reach (see above): it lets go of what it held and leaves.
+                for p in range(2):
+                    k = e2 + np.uint64(p)
+                    if owned[e]:
+                        old_n, old_s, before = old[p + p], old[p + p + 1], damage[k]
+                        held = 0.5 * (normal_scalar(old_n, before, kn) * old_n + shear_scalar(old_s, before, ks) * old_s)
+                        if friction and before > 0.0:
+                            tau_old = ks * (old_s - slip[k])
+                            held += before * tau_old * tau_old / (2.0 * ks)
+                        dissipated += w * held
+                    damage[k] = 1.0
+                    dn[k] = ds[k] = slip[k] = 0.0
+                    point_force[k, 0] = point_force[k, 1] = 0.0
+                couple[e, 0] = couple[e, 1] = 0.0
+                if not was_full:
+                    events[0, became_full] = e
+                    became_full += 1
+                events[1, released] = e
+                released += 1
+                continue
             nx, ny = normal[e, 0], normal[e, 1]
             tx, ty = tangent[e, 0], tangent[e, 1]
-            w = 0.5 * length[e]
             inv_len = 0.0
             if current_frame:
                 nx, ny, tx, ty, inv_len = _current_frame(
                     length[e], nx, ny, tx, ty, 0.5 * (u[a1, 0] + u[b1, 0] - u[a0, 0] - u[b0, 0]),
                     0.5 * (u[a1, 1] + u[b1, 1] - u[a0, 1] - u[b0, 1]))
-            kn, ks = stiffness[e, 0], stiffness[e, 1]
             row = law[e]
             tn0, ts0, gI, gII, tan_phi = table[row, 0], table[row, 1], table[row, 2], table[row, 3], table[row, 4]
             full = True
