@@ -99,7 +99,8 @@ def path_preference(length: np.ndarray, grain_boundary: np.ndarray, broken: np.n
     - ``intragranular_broken_fraction`` = L_b,in / L_in;
     - ``gb_preference``, the odds ratio of the broken length's grain-boundary share against the
       share of the length available: (L_b,gb / L_b,in) / (L_gb / L_in), which is the ratio of the
-      two broken fractions above; 1 = no preference, None where no intragranular edge broke.
+      two broken fractions above; 1 = no preference, None where no intragranular edge broke or
+      there is no grain boundary (a homogeneous material).
 
     The sums run over every rank's owned edges, reduced once.
     """
@@ -117,7 +118,7 @@ def path_preference(length: np.ndarray, grain_boundary: np.ndarray, broken: np.n
     debonded, cut = share(broken_gb, all_gb), share(broken_in, all_in)
     return {"intergranular_fraction_outside_crushed": share(broken_gb, broken_gb + broken_in),
             "grain_boundary_debonded_fraction": debonded, "intragranular_broken_fraction": cut,
-            "gb_preference": debonded / cut if cut > 0 else None}
+            "gb_preference": debonded / cut if cut > 0 and all_gb > 0 else None}
 
 
 def _send_to_owners(comm, keys: np.ndarray, *columns: np.ndarray):

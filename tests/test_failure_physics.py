@@ -252,4 +252,7 @@ def test_the_preference_measures_on_a_synthetic_crack_set():
     assert even["gb_preference"] == pytest.approx(1.0)
     nothing = fracture.path_preference(length, gb, np.zeros(150, bool), radius, 0.0, MPI.COMM_SELF)
     assert nothing["gb_preference"] is None
+    # A homogeneous material has no grain boundary to prefer: undefined, not 0.
+    uniform = fracture.path_preference(length, np.zeros(150, bool), broken, radius, 0.0, MPI.COMM_SELF)
+    assert uniform["gb_preference"] is None and uniform["intergranular_fraction_outside_crushed"] == 0.0
 
