@@ -8,7 +8,7 @@ from conftest import run_pfdem
 
 from pfdem.errors import SceneError
 from pfdem.scene import load_scene
-from pfdem.sweep import read_sweep
+from pfdem.sweep import read_sweep, settings
 
 #: A case that runs in a few seconds: a coarse ring for 0.1 us.
 FAST = """
@@ -47,6 +47,27 @@ def test_presets_of_the_study_load_and_validate():
     assert sorted(pairs) == sorted((t, s) for t in (30e6, 25e6, 20e6) for s in (1, 2, 3))
     load = read_sweep("granite-load-sweep")
     assert sorted({c.overrides["explosive.initial_pressure"] for c in load.cases}) == [0.1e9, 0.15e9, 0.3e9]
+
+
+def test_the_study_as_run_is_the_baseline_in_abaqus_units_with_deletion():
+    """paper-as-run: Table 1's 0.5 N/mm read as 500 J/m^2 on both kinds of edge, fully damaged
+    edges deleted, everything else the paper baseline's; its sweep runs the study's four scenes."""
+    run, base = load_scene("paper-as-run"), load_scene("paper-baseline")
+    for kind in ("intragranular", "grain_boundary"):
+        p = getattr(run.interfaces, kind)
+        assert (p.mode_I_energy, p.mode_II_energy) == (500.0, 500.0)
+        assert (p.tensile_strength, p.shear_strength) == (30e6, 60e6)
+    assert run.interfaces.on_failure == "delete" and base.interfaces.on_failure == "contact"
+    assert run.interfaces.criterion == "maxs" and run.explosive.initial_pressure == 1.6e9
+    assert run.microstructure == base.microstructure and run.geometry == base.geometry
+    sweep = read_sweep("paper-as-run-sweep")
+    assert [c.name for c in sweep.cases] == ["homogeneous", "gb-30", "gb-25", "gb-20"]
+    scenes = {c.name: load_scene(c.scene, settings(sweep, c)) for c in sweep.cases}
+    assert scenes["homogeneous"].microstructure.kind == "homogeneous"
+    assert all(s.interfaces.on_failure == "delete" for s in scenes.values())
+    strengths = [(s.interfaces.grain_boundary.tensile_strength, s.interfaces.grain_boundary.shear_strength)
+                 for name, s in scenes.items() if name != "homogeneous"]
+    assert strengths == [(30e6, 60e6), (25e6, 55e6), (20e6, 40e6)]
 
 
 def test_a_grid_expands_to_every_combination_then_the_listed_cases(tmp_path):
