@@ -2,19 +2,27 @@
 
     ./run python docs/make_paper.py [WORK]
 
-WORK (default ./paper-runs) keeps the sweeps' output; the sweeps restart, so a second call
+WORK (default ./paper-runs) keeps the runs' output; the sweeps restart, so a second call
 only redraws. It runs
 
-1. ``pfdem sweep paper-sweep`` (the study's four scenes, 2 ranks each, 32 us);
-2. ``pfdem sweep granite-load-sweep`` (granite toughness under 0.1, 0.15 and 0.3 GPa, grain
+1. the readings of the study (``READINGS``): the study's four scenes (homogeneous, grain
+   boundaries 30/60, 25/55, 20/40 MPa) under each way of reading its Table 1 and its
+   Abaqus model, on three microstructures (seeds 1, 2, 3; the homogeneous ring once), one
+   rank per case; the reading ``as-run`` is ``pfdem sweep paper-as-run-sweep``;
+2. the study's mesh check (Section 2.2): ``paper-as-run`` on its coarse, baseline and fine
+   meshes, the peak maximum principal stress at gauges and over the specimen before the
+   wave reflected from the outer boundary returns, and the crack figures at 32 us;
+3. ``pfdem sweep granite-load-sweep`` (granite toughness under 0.1, 0.15 and 0.3 GPa, grain
    boundaries 30/60 and 20/40 MPa);
-3. ``pfdem sweep granite-gb-seeds`` (granite toughness at 0.15 GPa, three grain-boundary
+4. ``pfdem sweep granite-gb-seeds`` (granite toughness at 0.15 GPa, three grain-boundary
    strengths on three microstructures);
 
-and draws into docs/figures/paper/: crack maps of the four paper scenes early and at the
-end, the intergranular share of the cracks formed by time t, the granite zone maps,
-fracture against grain-boundary strength over seeds, von Mises snapshots and PPV. It prints
-the numbers docs/paper.md quotes.
+and draws into docs/figures/paper/: the readings side by side (crack maps, the
+intergranular fraction outside the crushed zone and the grain-boundary preference against
+the grain-boundary strength), the study's Figs. 6-9 under ``paper-as-run`` (zone and crack
+maps of the four scenes, von Mises at 7.3 us), the printed values' crack maps early and at
+the end, the granite zone maps and fracture against strength over seeds. It prints the
+tables docs/paper.md quotes, as Markdown.
 """
 
 import csv
@@ -37,6 +45,34 @@ here = Path(__file__).resolve().parent
 figures = here / "figures" / "paper"
 PAPER = ("homogeneous", "gb-30", "gb-25", "gb-20")
 LABEL = {"homogeneous": "homogeneous", "gb-30": "GB 30/60 MPa", "gb-25": "GB 25/55 MPa", "gb-20": "GB 20/40 MPa"}
+
+
+#: Table 1's fracture energies read in the units of an Abaqus model in mm, N and MPa: 0.5 N/mm.
+MM_ENERGIES = {f"interfaces.{kind}.mode_{mode}_energy": 500.0
+               for kind in ("intragranular", "grain_boundary") for mode in ("I", "II")}
+#: Table 1's penalty read as Abaqus' E_nn = E_ss = 3e4 (MPa) over a constitutive thickness of 1 mm.
+MM_PENALTY = {"interfaces.stiffness": 3e10, "interfaces.constitutive_thickness": 1e-3}
+DELETE = {"interfaces.on_failure": "delete"}
+#: The readings of the study compared in docs/paper.md: name -> (what it reads, overrides of the
+#: study's scenes). "as-run" is the paper-as-run preset (its sweep is run by name).
+READINGS = {
+    "si-printed": ("Table 1 and Section 3.2 in SI as printed: G = 0.5 J/m^2, pfdem's penalty (raised to "
+                   "t0^2/G where too soft), broken faces to contact", {}),
+    "mm-energies": ("the energies in mm-N-MPa: 0.5 N/mm = 500 J/m^2; pfdem's penalty; contact", MM_ENERGIES),
+    "mm-all": ("energies and penalty in mm-N-MPa: 500 J/m^2, K = 3e4 MPa / 1 mm = 3e13 Pa/m; contact",
+               MM_ENERGIES | MM_PENALTY),
+    "si-abaqus": ("the printed values in SI under Abaqus' conventions: K = E_nn / T0 = 3e10 Pa/m (T0 = 1), "
+                  "G = 0.5 J/m^2, brittle failure where G < t0^2 / 2K, deletion at full damage",
+                  {"interfaces.stiffness": 3e10, "interfaces.consistency": "brittle"} | DELETE),
+    "mm-energies-mc": ("mm-energies with Mohr-Coulomb initiation (friction angle 30 deg)",
+                       MM_ENERGIES | {"interfaces.criterion": "mohr-coulomb"}),
+    "mm-all-delete": ("mm-all with deletion at full damage", MM_ENERGIES | MM_PENALTY | DELETE),
+    "as-run": ("mm-energies with deletion at full damage (Abaqus' default): the preset paper-as-run",
+               MM_ENERGIES | DELETE),
+}
+SEEDS = (1, 2, 3)
+STRENGTHS = ("gb-30", "gb-25", "gb-20")
+OUTER_RADIUS = 10e-3
 
 
 def pfdem(*args):
@@ -104,7 +140,7 @@ def paper_figures(sweep: Path):
     save(fig, figures / "paper-crack-maps.png")
 
     fig, (a, b) = plt.subplots(1, 2, figsize=(12, 4.6), dpi=120)
-    print("\n## paper-sweep: intergranular share of the cracks formed by t")
+    print("\n## si-printed: intergranular share of the cracks formed by t")
     for case in PAPER:
         t, gb, total, all_length = cracks_by_time(sweep / case)
         a.plot(t * 1e6, gb / np.maximum(total, 1e-300), label=LABEL[case])
@@ -123,12 +159,12 @@ def paper_figures(sweep: Path):
         ax.legend()
     save(fig, figures / "paper-intergranular-by-time.png")
     shutil.copy(sweep / "gb-30" / "von-mises.png", figures / "paper-von-mises.png")
-    print("\n## paper-sweep: non-uniformity (sector CV of crack length formed by t)")
+    print("\n## si-printed: non-uniformity (sector CV of crack length formed by t)")
     for case in PAPER:
         print(case, *(f"t={t * 1e6:.1f}us cv={sector_spread(sweep / case, t):.3f}" for t in (0.5e-6, 1e-6, 2e-6)))
     print("gb-30 von Mises at grain-boundary cells / others (2.5-8 mm):",
           *(f"t={t * 1e6:.1f}us {grain_boundary_stress(sweep / 'gb-30', t)};" for t in (1e-6, 3.4e-6, 7.3e-6)))
-    print("\n## paper-sweep: final figures")
+    print("\n## si-printed: final figures")
     for case in PAPER:
         s = summary(sweep / case)
         fr, z = s["fracture"], s["zones"]
@@ -209,6 +245,257 @@ def granite_figures(sweep: Path):
                   *(f"{k.split('.')[-1]}={float(row[k + '.mean']):.4g}+-{float(row[k + '.std']):.2g}" for k in keys))
 
 
+def toml_value(value) -> str:
+    return f'"{value}"' if isinstance(value, str) else repr(value)
+
+
+def run_readings(work: Path) -> dict:
+    """Each reading's sweeps over the seeds; returns {reading: {seed: sweep folder}}."""
+    out = {}
+    for name, (_, overrides) in READINGS.items():
+        out[name] = {}
+        for seed in SEEDS:
+            folder = work / "readings" / name / f"seed-{seed}"
+            if name == "as-run":
+                pfdem("sweep", "paper-as-run-sweep", "-o", str(folder), "-q", "--set", f"seed={seed}")
+            else:
+                lines = ['base = "paper-baseline"', "ranks = 1", "parallel = 2", "", "[set]", f"seed = {seed}"]
+                lines += [f'"{k}" = {toml_value(v)}' for k, v in overrides.items()]
+                if seed == SEEDS[0]:  # no microstructure: the same ring on every seed
+                    lines += ["", "[[cases]]", 'name = "homogeneous"', '"microstructure.kind" = "homogeneous"']
+                lines += ["", "[[cases]]", 'name = "gb-30"']
+                for case, (tn, ts) in (("gb-25", (25e6, 55e6)), ("gb-20", (20e6, 40e6))):
+                    lines += ["", "[[cases]]", f'name = "{case}"',
+                              f'"interfaces.grain_boundary.tensile_strength" = {tn!r}',
+                              f'"interfaces.grain_boundary.shear_strength" = {ts!r}']
+                spec = work / "readings" / f"{name}-seed-{seed}.toml"
+                spec.parent.mkdir(parents=True, exist_ok=True)
+                spec.write_text("\n".join(lines) + "\n")
+                pfdem("sweep", str(spec), "-o", str(folder), "-q")
+            out[name][seed] = folder
+    return out
+
+
+def figure(row: dict, key: str) -> float:
+    value = row.get(key, "")
+    return float(value) if value not in ("", "None") else float("nan")
+
+
+def reading_rows(folders: dict) -> dict:
+    """{(seed, case): summary.csv row} of one reading."""
+    rows = {}
+    for seed, folder in folders.items():
+        with open(folder / "summary.csv") as f:
+            for row in csv.DictReader(f):
+                rows[seed, row["case"]] = row
+    return rows
+
+
+def verdicts(rows: dict) -> tuple[str, str]:
+    """(a) the zones of Fig. 6: on every polycrystal case a crushed zone inside 0.7 of the outer
+    radius, a radial and a circumferential crack; (b) the trend of Fig. 8: on every seed the
+    intergranular fraction outside the crushed zone rises from 30/60 to 25/55 to 20/40 MPa,
+    transgranular (< 1/3) at 30/60 and intergranular-dominated (> 1/2) at 20/40."""
+    cases = [r for (seed, case), r in rows.items() if case in STRENGTHS]
+    done = [r for r in cases if r["status"] == "done"]
+    zoned = [r for r in done if figure(r, "zones.crushed_radius_m") < 0.7 * OUTER_RADIUS
+             and figure(r, "zones.radial_cracks") >= 1 and figure(r, "zones.circumferential_cracks") >= 1]
+    trend = 0
+    for seed in SEEDS:
+        igf = [figure(rows.get((seed, c), {}), "fracture.intergranular_fraction_outside_crushed") for c in STRENGTHS]
+        trend += bool(igf[0] < igf[1] < igf[2] and igf[0] < 1 / 3 and igf[2] > 0.5)
+    failed = len(cases) - len(done)
+    a = f"{len(zoned)}/{len(cases)}" + (f" ({failed} failed)" if failed else "")
+    return a, f"{trend}/{len(SEEDS)}"
+
+
+def mean_std(values) -> str:
+    v = np.array([x for x in values if np.isfinite(x)])
+    if not len(v):
+        return "-"
+    return f"{v.mean():.3g} ± {v.std(ddof=1):.2g}" if len(v) > 1 else f"{v[0]:.3g}"
+
+
+def readings_tables(readings: dict) -> None:
+    print("\n## readings: verdicts\n")
+    print("| reading | what it reads | (a) zones, cases | (b) trend, seeds | crushed radius (mm) | radial cracks "
+          "| circumferential cracks | max balance error | wall time per case (s) |")
+    print("| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
+    for name, folders in readings.items():
+        rows = reading_rows(folders)
+        poly = [r for (_, c), r in rows.items() if c in STRENGTHS and r["status"] == "done"]
+        a, b = verdicts(rows)
+        col = {k: mean_std(figure(r, k) * (1e3 if k.endswith("_m") else 1) for r in poly)
+               for k in ("zones.crushed_radius_m", "zones.radial_cracks", "zones.circumferential_cracks",
+                         "wall_time_s")}
+        balance = max((figure(r, "energy.max_abs_balance_error") for r in rows.values() if r["status"] == "done"),
+                      default=float("nan"))
+        print(f"| `{name}` | {READINGS[name][0]} | {a} | {b} | {col['zones.crushed_radius_m']} | "
+              f"{col['zones.radial_cracks']} | {col['zones.circumferential_cracks']} | {balance:.1e} | "
+              f"{col['wall_time_s']} |")
+    for key, label in (("fracture.intergranular_fraction_outside_crushed", "intergranular fraction outside the "
+                        "crushed zone"), ("fracture.gb_preference", "grain-boundary preference (odds ratio)"),
+                       ("fracture.grain_boundary_debonded_fraction", "debonded share of the grain-boundary length"),
+                       ("fracture.intergranular_fraction", "intergranular fraction, whole specimen")):
+        print(f"\n## readings: {label}, per seed 1 / 2 / 3 and mean ± std\n")
+        print("| reading | 30/60 MPa | 25/55 MPa | 20/40 MPa |")
+        print("| --- | --- | --- | --- |")
+        for name, folders in readings.items():
+            rows = reading_rows(folders)
+            cells = []
+            for case in STRENGTHS:
+                v = [figure(rows.get((seed, case), {}), key) for seed in SEEDS]
+                cells.append(" / ".join(f"{x:.3g}" for x in v) + f" ({mean_std(v)})")
+            print(f"| `{name}` | " + " | ".join(cells) + " |")
+    print("\n## readings: homogeneous ring (seed 1)\n")
+    for name, folders in readings.items():
+        r = reading_rows(folders).get((1, "homogeneous"))
+        if r:
+            crushed, radial = figure(r, "zones.crushed_radius_m"), figure(r, "zones.radial_cracks")
+            circ, broken = figure(r, "zones.circumferential_cracks"), figure(r, "fracture.broken.intragranular")
+            print(f"{name}: crushed {crushed * 1e3:.2f} mm, radial {radial:.0f}, circumferential {circ:.0f}, "
+                  f"broken {broken:.0f} of {figure(r, 'cohesive_edges.intragranular'):.0f}")
+
+
+def readings_figures(readings: dict) -> None:
+    """The readings side by side: crack maps at 32 us (30/60 and 20/40 MPa, seed 1), and the
+    two trend figures against the grain-boundary strength (mean and spread over the seeds)."""
+    names = list(readings)
+    fig, axes = plt.subplots(2, len(names), figsize=(4.2 * len(names), 8.6), dpi=70)
+    for col, name in enumerate(names):
+        for row, case in enumerate(("gb-30", "gb-20")):
+            ax = axes[row, col]
+            draw_crack_map(ax, readings[name][1] / case, legend=False)
+            ax.set_title(f"{name}, {LABEL[case]}", fontsize=9)
+            ax.set_xticks([])
+            ax.set_yticks([])
+    save(fig, figures / "readings-crack-maps.png")
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.6), dpi=120)
+    x = np.array([30.0, 25.0, 20.0])
+    for name in names:
+        rows = reading_rows(readings[name])
+        for ax, key in zip(axes, ("fracture.intergranular_fraction_outside_crushed", "fracture.gb_preference")):
+            v = np.array([[figure(rows.get((seed, c), {}), key) for seed in SEEDS] for c in STRENGTHS])
+            ax.errorbar(x, np.nanmean(v, 1), yerr=np.nanstd(v, 1, ddof=1), marker="o", capsize=3, label=name)
+    axes[0].set_ylabel("intergranular fraction outside the crushed zone")
+    axes[1].set_ylabel("grain-boundary preference (odds ratio)")
+    axes[1].set_yscale("log")
+    axes[1].axhline(1.0, color="k", ls=":", lw=0.8)
+    axes[0].axhspan(0.5, 1.0, color="0.9", zorder=0)
+    for ax in axes:
+        ax.set_xlabel("grain-boundary tensile strength (MPa; shear 60 / 55 / 40)")
+        ax.invert_xaxis()
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=8)
+    save(fig, figures / "readings-trend.png")
+
+
+def as_run_figures(folders: dict) -> None:
+    """The study's Figs. 6-9 under paper-as-run (seed 1): zone maps and crack maps of its four
+    scenes at 32 us, and von Mises at 7.3 us."""
+    sweep = folders[1]
+    fig, axes = plt.subplots(2, 4, figsize=(20, 10.5), dpi=70)
+    for col, case in enumerate(PAPER):
+        draw_zone_map(axes[0, col], sweep / case)
+        draw_crack_map(axes[1, col], sweep / case)
+        for row in range(2):
+            axes[row, col].set_title(f"{LABEL[case]}: {axes[row, col].get_title()}", fontsize=9)
+    save(fig, figures / "as-run-maps.png")
+    for case in ("gb-30", "gb-20"):
+        pfdem("plot", str(sweep / case))
+        shutil.copy(sweep / case / "von-mises.png", figures / f"as-run-von-mises-{case}.png")
+        print(f"as-run {case} von Mises at grain-boundary cells / others (2.5-8 mm):",
+              *(f"t={t * 1e6:.1f}us {grain_boundary_stress(sweep / case, t)};" for t in (3.4e-6, 7.3e-6)))
+    print("\n## as-run: non-uniformity (sector CV of crack length formed by t)")
+    for case in PAPER:
+        print(case, *(f"t={t * 1e6:.1f}us cv={sector_spread(sweep / case, t):.3f}" for t in (1e-6, 2e-6, 32e-6)))
+
+
+#: The study's mesh check (Section 2.2): element size at the bore and at the outer boundary.
+MESHES = {"coarse": (0.7e-3, 1.4e-3), "baseline": (0.5e-3, 1.0e-3), "fine": (0.3e-3, 0.6e-3)}
+GAUGE_RADII = (3e-3, 5e-3, 7e-3, 9e-3)
+#: The fastest P wave of the two minerals (quartz, plane strain): the window closes early.
+P_WAVE = float(np.sqrt(94.5e9 * (1 - 0.08) / ((1 + 0.08) * (1 - 2 * 0.08) * 2650)))
+
+
+def principal(stress: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """In-plane principal stresses (s1 >= s3) of rows (sxx, syy, sxy)."""
+    c = 0.5 * (stress[..., 0] + stress[..., 1])
+    r = np.hypot(0.5 * (stress[..., 0] - stress[..., 1]), stress[..., 2])
+    return c + r, c - r
+
+
+def mesh_check(work: Path) -> None:
+    """paper-as-run on the study's three meshes. A short run (6 us, fields every 0.1 us, gauges
+    at 3, 5, 7, 9 mm on four rays) gives the peak maximum principal stress s1 and the peak
+    compression |s3| at each gauge before the wave reflected from the outer boundary returns
+    there, t < (2 R_out - R_in - r) / c_P (c_P of quartz, the faster), and over the cells
+    outside the crushed zone up to t < 2 (R_out - R_in) / c_P; the full run gives the crack
+    figures at 32 us."""
+    gauges = ", ".join(f'{{name = "r{int(r * 1e3)}-{a}", position = [{r * np.cos(np.radians(a)):.6e}, '
+                       f'{r * np.sin(np.radians(a)):.6e}]}}' for r in GAUGE_RADII for a in (0, 90, 180, 270))
+    peaks, cracks = {}, {}
+    for name, (hi, ho) in MESHES.items():
+        sets = ["--set", f"geometry.h_inner={hi}", "--set", f"geometry.h_outer={ho}"]
+        short, full = work / "mesh" / f"{name}-short", work / "mesh" / name
+        if not (short / "summary.json").exists():
+            pfdem("run", "paper-as-run", "-o", str(short), "-q", *sets, "--set", "t_end=6e-6",
+                  "--set", "output.every=1e-7", "--set", "output.history_every=1e-8", "--set", f"gauges=[{gauges}]")
+        if not (full / "summary.json").exists():
+            pfdem("run", "paper-as-run", "-o", str(full), "-q", *sets)
+        s_full = summary(full)
+        rin = 1.6125e-3
+        with open(short / "gauges.csv") as f:
+            rows = list(csv.DictReader(f))
+        at = {}
+        for radius in GAUGE_RADII:
+            window = (2 * OUTER_RADIUS - rin - radius) / P_WAVE
+            sel = [r for r in rows if r["gauge"].startswith(f"r{int(radius * 1e3)}-") and float(r["t"]) <= window]
+            st = np.array([[float(r["sxx"]), float(r["syy"]), float(r["sxy"])] for r in sel])
+            s1, s3 = principal(st)
+            by = {}
+            for g, a, b in zip((r["gauge"] for r in sel), s1, s3):
+                by.setdefault(g, [-np.inf, 0.0])
+                by[g] = [max(by[g][0], a), max(by[g][1], -b)]
+            at[radius] = (np.mean([v[0] for v in by.values()]), np.mean([v[1] for v in by.values()]))
+        crushed = s_full["zones"]["crushed_radius_m"]
+        with h5py.File(short / "fields.h5", "r") as f:
+            cells = f["bulk/geometry"][:][f["bulk/topology"][:]].mean(1)
+            outside = np.hypot(*cells.T) > max(crushed, rin + hi)
+            times = frame_times(short)
+            s1max, s3max = 0.0, 0.0
+            for k, frame in enumerate(sorted(f["frames"])):
+                if times[k] > 2 * (OUTER_RADIUS - rin) / P_WAVE:
+                    break
+                s1, s3 = principal(f[f"frames/{frame}/stress"][:][outside])
+                s1max, s3max = max(s1max, s1.max()), max(s3max, -s3.min())
+        peaks[name] = (at, s1max, s3max, summary(short)["cells"])
+        fr, z = s_full["fracture"], s_full["zones"]
+        cracks[name] = (fr, z, s_full["cells"], s_full["wall_time_s"])
+    print(f"\n## mesh check (paper-as-run; c_P = {P_WAVE:.0f} m/s)\n")
+    print("| mesh (h at bore / outer) | cells | " + " | ".join(f"s1 peak at {r * 1e3:.0f} mm" for r in GAUGE_RADII)
+          + " | s1 peak outside the crushed zone | peak compression there |")
+    print("| --- | ---: | " + " | ".join("---:" for _ in GAUGE_RADII) + " | ---: | ---: |")
+    base = peaks["baseline"]
+    for name, (at, s1max, s3max, ncells) in peaks.items():
+        hi, ho = MESHES[name]
+
+        def rel(x, ref, name=name):
+            return "" if name == "baseline" else f" ({(x - ref) / ref:+.1%})"
+
+        cols = [f"{at[r][0] / 1e6:.1f} MPa{rel(at[r][0], base[0][r][0])}" for r in GAUGE_RADII]
+        print(f"| {name} ({hi * 1e3:.1f} / {ho * 1e3:.1f} mm) | {ncells} | " + " | ".join(cols)
+              + f" | {s1max / 1e6:.0f} MPa{rel(s1max, base[1])} | {s3max / 1e6:.0f} MPa{rel(s3max, base[2])} |")
+    print("\n(gauge figures: the mean over the four rays of each radius of the peak s1 in the window)\n")
+    print("| mesh | cells | crushed radius | radial cracks | circumferential cracks | intergranular fraction outside "
+          "the crushed zone | debonded grain-boundary share | preference | wall time |")
+    print("| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
+    for name, (fr, z, ncells, wall) in cracks.items():
+        print(f"| {name} | {ncells} | {z['crushed_radius_m'] * 1e3:.2f} mm | {z['radial_cracks']} | "
+              f"{z['circumferential_cracks']} | {fr['intergranular_fraction_outside_crushed']:.3f} | "
+              f"{fr['grain_boundary_debonded_fraction']:.3f} | {fr['gb_preference']:.2f} | {wall:.1f} s |")
+
+
 def shrink(folder: Path):
     """Store the figures as 256-colour PNGs (maps are a few flat colours): a fraction of the bytes."""
     from PIL import Image
@@ -220,14 +507,20 @@ def shrink(folder: Path):
 def main():
     work = Path(sys.argv[1] if len(sys.argv) > 1 else "paper-runs").resolve()
     figures.mkdir(parents=True, exist_ok=True)
-    for name in ("paper-sweep", "granite-load-sweep", "granite-gb-seeds"):
+    readings = run_readings(work)
+    for name in ("granite-load-sweep", "granite-gb-seeds"):
         pfdem("sweep", name, "-o", str(work / name), "-q")
         pfdem("plot", str(work / name))
-    for case in ("gb-30",):
-        pfdem("plot", str(work / "paper-sweep" / case))
+    pfdem("plot", str(readings["as-run"][1]))
+    shutil.copy(readings["as-run"][1] / "claims.png", figures / "as-run-claims.png")
     for case in ("gb-30-seed-1",):
         pfdem("plot", str(work / "granite-gb-seeds" / case))
-    paper_figures(work / "paper-sweep")
+    readings_tables(readings)
+    readings_figures(readings)
+    as_run_figures(readings["as-run"])
+    mesh_check(work)
+    pfdem("plot", str(readings["si-printed"][1] / "gb-30"))
+    paper_figures(readings["si-printed"][1])
     load_figures(work / "granite-load-sweep")
     granite_figures(work / "granite-gb-seeds")
     shrink(figures)

@@ -279,11 +279,48 @@ def scene_value(path: Path, key: str) -> object:
     return node
 
 
+def sweep_groups(out: Path, meta: dict, rows: list[dict]) -> tuple[str, dict]:
+    """The cases of a sweep grouped for its figures: by the value of a varied numeric key that
+    determines every other varied key (seeds aside), mean and spread over each group's seeds;
+    else case by case. Returns (the key or "case", {value or case name: rows})."""
+    def value(r, key):  # a case that leaves the key at its base value: its resolved scene's
+        return r[key] if r.get(key, "") != "" else scene_value(out / r["case"] / "scene.toml", key)
+
+    def number(x):
+        try:
+            return float(x)
+        except (TypeError, ValueError):
+            return None
+
+    varied = [k for k in meta["overridden"] if k != "seed" and len({r.get(k) for r in rows}) > 1]
+    for key in varied:
+        values = [number(value(r, key)) for r in rows]
+        if None in values:
+            continue
+        groups = {}
+        for x, r in zip(values, rows):
+            groups.setdefault(x, []).append(r)
+        if all(len({str(value(r, other)) for r in group}) == 1 for other in varied for group in groups.values()):
+            return key, {x: groups[x] for x in sorted(groups)}
+    return "case", {r["case"]: [r] for r in rows}
+
+
+#: The figures the study's claims are judged by (summary.csv columns), one panel each.
+CLAIMS = (("zones.crushed_radius_m", "crushed radius (mm)", 1e3, False),
+          ("zones.radial_cracks", "radial cracks", 1.0, False),
+          ("zones.circumferential_cracks", "circumferential cracks", 1.0, False),
+          ("fracture.intergranular_fraction_outside_crushed", "intergranular fraction\noutside the crushed zone", 1.0,
+           False),
+          ("fracture.gb_preference", "grain-boundary preference\n(odds ratio, 1 = none)", 1.0, True))
+
+
 def plot_sweep(out: Path) -> list[Path]:
     """PNG figures of a sweep into OUT: fracture.png (intergranular fraction and crack
-    length by kind against each varied key, mean and standard deviation over seeds; by
-    case when the cases differ only by scene) and ppv.png (each gauge's peak particle
-    velocity against its distance from the centre)."""
+    length by kind), claims.png (the zones, the intergranular fraction outside the crushed
+    zone and the grain-boundary preference), each against the varied key (mean and standard
+    deviation over seeds) or case by case (:func:`sweep_groups`), and ppv.png (each gauge's
+    peak particle velocity against its distance from the centre). Cases where a figure is
+    undefined (the preference of a homogeneous material) leave it out."""
     import csv
     import json
     import tomllib
@@ -296,40 +333,46 @@ def plot_sweep(out: Path) -> list[Path]:
     out = Path(out)
     meta = json.loads((out / "sweep.json").read_text())
     rows = [r for r in csv.DictReader(open(out / "summary.csv")) if r["status"] == "done"]
-    figures = ("fracture.intergranular_fraction", "fracture.crack_length_m.intragranular",
-               "fracture.crack_length_m.grain_boundary")
-    varied = [k for k in meta["overridden"] if k != "seed" and len({r.get(k) for r in rows}) > 1]
-    written = []
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4), dpi=130)
-    if varied:
-        key = varied[0]
-        groups = {}
-        for r in rows:
-            # A case that leaves the key at its base value: read it from the case's resolved scene.
-            value = r[key] if r[key] != "" else scene_value(out / r["case"] / "scene.toml", key)
-            groups.setdefault(float(value), []).append(r)
-        xs = sorted(groups)
-        labels, positions = None, xs
-    else:
-        key = "case"
-        groups = {r["case"]: [r] for r in rows}
-        xs = list(groups)
-        labels, positions = xs, list(range(len(xs)))
-    for ax, cols, ylabel in ((axes[0], figures[:1], "intergranular fraction"), (axes[1], figures[1:],
-                                                                                "crack length (m)")):
-        for col in cols:
-            vals = [[float(r[col]) for r in groups[x]] for x in xs]
-            mean = np.array([np.mean(v) for v in vals])
-            std = np.array([np.std(v, ddof=1) if len(v) > 1 else 0.0 for v in vals])
-            ax.errorbar(positions, mean, yerr=std, marker="o", capsize=3, label=col.split(".")[-1])
-        ax.set(xlabel=key, ylabel=ylabel)
+    key, groups = sweep_groups(out, meta, rows)
+    xs = list(groups)
+    labels, positions = (None, xs) if key != "case" else (xs, list(range(len(xs))))
+    seeds = max(len(v) for v in groups.values())
+
+    def draw(ax, col, scale=1.0, label=None):
+        pos, mean, std = [], [], []
+        for x, where in zip(xs, positions):
+            vals = [float(r[col]) * scale for r in groups[x] if r.get(col, "") not in ("", "None")]
+            if vals:
+                pos.append(where)
+                mean.append(np.mean(vals))
+                std.append(np.std(vals, ddof=1) if len(vals) > 1 else 0.0)
+        ax.errorbar(pos, mean, yerr=std, marker="o", capsize=3, label=label)
+        ax.set_xlabel(key)
         if labels:
             ax.set_xticks(positions, labels, rotation=30)
-        if len(cols) > 1:
-            ax.legend(fontsize=8)
-    seeds = max(len(v) for v in groups.values())
-    fig.suptitle(f"{len(rows)} cases" + (f", mean and spread over {seeds} seeds" if seeds > 1 else ""))
+
+    written = []
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4), dpi=130)
+    draw(axes[0], "fracture.intergranular_fraction")
+    axes[0].set_ylabel("intergranular fraction")
+    for col in ("fracture.crack_length_m.intragranular", "fracture.crack_length_m.grain_boundary"):
+        draw(axes[1], col, label=col.split(".")[-1])
+    axes[1].set_ylabel("crack length (m)")
+    axes[1].legend(fontsize=8)
+    title = f"{len(rows)} cases" + (f", mean and spread over {seeds} seeds" if seeds > 1 else "")
+    fig.suptitle(title)
     written.append(save(fig, out / "fracture.png"))
+
+    fig, axes = plt.subplots(1, len(CLAIMS), figsize=(4.2 * len(CLAIMS), 4), dpi=110)
+    for ax, (col, ylabel, scale, log) in zip(axes, CLAIMS):
+        draw(ax, col, scale)
+        ax.set_ylabel(ylabel)
+        if log:
+            ax.set_yscale("log")
+            ax.axhline(1.0, color="k", ls=":", lw=0.8)
+        ax.grid(alpha=0.3)
+    fig.suptitle(title)
+    written.append(save(fig, out / "claims.png"))
 
     fig, ax = plt.subplots(figsize=(6, 4), dpi=130)
     for r in rows:

@@ -20,8 +20,8 @@ FRAGILE_GB = ["interfaces.grain_boundary.tensile_strength=1e3", "interfaces.grai
 def one_edge(u, kn, ks, tn0, ts0, g, tan_phi=0.0, mu=0.0, damage=None, slip=None, steps=1, path=None, reach=0.5):
     """One straight edge of length 1 mm along x between nodes (0, 1) of cell A and (2, 3) of cell
     B, the jump u_B - u_A at both points taken from rest to ``u`` (2,) in ``steps`` equal
-    increments, or along ``path`` (k, 2); it breaks beyond ``reach`` mm. Returns (t_n, t_s, damage, slip, dissipated) at the
-    end, tractions in Pa."""
+    increments, or along ``path`` (k, 2); it breaks beyond ``reach`` mm. Returns (t_n, t_s, damage,
+    slip, dissipated) at the end, tractions in Pa."""
     node_a, node_b = np.array([[0, 1]]), np.array([[2, 3]])
     n, t = np.array([[0.0, 1.0]]), np.array([[1.0, 0.0]])
     table = np.array([[tn0, ts0, g, g, tan_phi]])

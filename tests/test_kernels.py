@@ -296,8 +296,8 @@ def test_the_blocked_edge_pass_is_the_edge_by_edge_pass_to_the_bit(current_frame
     assert runs.min() < cohesive.SHORT_RUN and runs.max() > cohesive.EDGE_BLOCK
     assert np.isnan(blocked["point_force"][~np.repeat(keep, 2)]).all()
     # the edges parted beyond their reach broke: fully damaged, free of force, ready to leave
-    far = np.flatnonzero(edges["far"] & keep & (np.linalg.norm(edges["u"][edges["node_b"]] - edges["u"][edges["node_a"]],
-                                                                axis=2).max(axis=1) > 0.5 * edges["length"]))
+    parted = np.linalg.norm(edges["u"][edges["node_b"]] - edges["u"][edges["node_a"]], axis=2).max(axis=1)
+    far = np.flatnonzero(edges["far"] & keep & (parted > 0.5 * edges["length"]))
     assert len(far) > 0 and np.isin(far, released).all()
     assert (blocked["damage"].reshape(-1, 2)[far] == 1.0).all()
     assert (blocked["point_force"].reshape(-1, 4)[far] == 0.0).all()

@@ -166,6 +166,30 @@ def test_a_reduced_grain_boundary_sweep_turns_fracture_intergranular(tmp_path):
     r = run_pfdem("plot", str(out))
     assert r.returncode == 0, r.stderr
     assert (out / "fracture.png").stat().st_size > 10_000 and (out / "ppv.png").stat().st_size > 10_000
+    assert (out / "claims.png").stat().st_size > 10_000
+
+
+def test_a_sweep_over_scenes_of_different_kinds_is_drawn_case_by_case(tmp_path):
+    """The study's four scenes vary the microstructure's kind and the grain-boundary strength
+    together: no numeric key determines the others (the homogeneous ring and the 30/60 MPa
+    polycrystal share a strength), so the figures go case by case; the granite seeds sweep's
+    strengths determine each other, so it groups by strength over its seeds."""
+    from pfdem.plot import sweep_groups
+
+    def case(name, kind, tn):
+        (tmp_path / name).mkdir()
+        (tmp_path / name / "scene.toml").write_text(
+            f'[microstructure]\nkind = "{kind}"\n[interfaces.grain_boundary]\ntensile_strength = {tn}\n')
+        return {"case": name, "microstructure.kind": kind if kind != "voronoi" else "",
+                "interfaces.grain_boundary.tensile_strength": "" if tn == 30e6 else str(tn), "seed": ""}
+
+    rows = [case("homogeneous", "homogeneous", 30e6), case("gb-30", "voronoi", 30e6),
+            case("gb-25", "voronoi", 25e6), case("gb-20", "voronoi", 20e6)]
+    meta = {"overridden": ["microstructure.kind", "interfaces.grain_boundary.tensile_strength"]}
+    key, groups = sweep_groups(tmp_path, meta, rows)
+    assert key == "case" and list(groups) == ["homogeneous", "gb-30", "gb-25", "gb-20"]
+    key, groups = sweep_groups(tmp_path, meta, rows[1:])
+    assert key == "interfaces.grain_boundary.tensile_strength" and list(groups) == [20e6, 25e6, 30e6]
 
 
 def pfdem_processes(marker: str) -> list[int]:

@@ -285,7 +285,8 @@ def cohesive_forces(u: np.ndarray, active: np.ndarray, node_a: np.ndarray, node_
                     k = e2 + np.uint64(p)
                     if owned[e]:
                         old_n, old_s, before = old[p + p], old[p + p + 1], damage[k]
-                        held = 0.5 * (normal_scalar(old_n, before, kn) * old_n + shear_scalar(old_s, before, ks) * old_s)
+                        held = 0.5 * (normal_scalar(old_n, before, kn) * old_n
+                                      + shear_scalar(old_s, before, ks) * old_s)
                         if friction and before > 0.0:
                             tau_old = ks * (old_s - slip[k])
                             held += before * tau_old * tau_old / (2.0 * ks)
