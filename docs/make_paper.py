@@ -276,8 +276,17 @@ def run_readings(work: Path) -> dict:
     return out
 
 
+#: Figures measured outside the crushed zone: undefined (nan) where the specimen shattered.
+OUTSIDE = ("fracture.intergranular_fraction_outside_crushed", "fracture.gb_preference",
+           "fracture.grain_boundary_debonded_fraction", "fracture.intragranular_broken_fraction")
+
+
 def figure(row: dict, key: str) -> float:
+    """A summary.csv figure, nan where it is empty or undefined (the measures outside the crushed
+    zone of a shattered specimen, whose crushed radius is the outer radius)."""
     value = row.get(key, "")
+    if key in OUTSIDE and figure(row, "zones.crushed_radius_m") >= 0.999 * OUTER_RADIUS:
+        return float("nan")
     return float(value) if value not in ("", "None") else float("nan")
 
 
@@ -345,7 +354,8 @@ def readings_tables(readings: dict) -> None:
             cells = []
             for case in STRENGTHS:
                 v = [figure(rows.get((seed, case), {}), key) for seed in SEEDS]
-                cells.append(" / ".join(f"{x:.3g}" for x in v) + f" ({mean_std(v)})")
+                shown = " / ".join(f"{x:.3g}" if np.isfinite(x) else "-" for x in v)
+                cells.append(shown + (f" ({mean_std(v)})" if np.isfinite(v).any() else ""))
             print(f"| `{name}` | " + " | ".join(cells) + " |")
     print("\n## readings: homogeneous ring (seed 1)\n")
     for name, folders in readings.items():
