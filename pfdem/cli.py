@@ -216,8 +216,8 @@ def cmd_run(args: argparse.Namespace, petsc_args: list[str]) -> int:
     scene, comm, mesh, part, t_mesh, t_part = prepare(args, petsc_args)
     say = speaker(args.quiet, comm)
     out = Path(args.output)
+    sim = Simulation(scene, part, comm)  # refuses a run over solver.max_steps: nothing written yet
     write_scene(out, scene, comm)
-    sim = Simulation(scene, part, comm)
     say(f"pfdem {__version__}: scene '{scene.name}' on {comm.size} rank(s): "
         f"{comm.allreduce(len(sim.model.owned_cells))} cells, dt = {sim.dt:.4g} s "
         f"(stable estimate {sim.dt_stable:.4g} s, cfl {scene.solver.cfl}), {sim.nsteps} steps to {scene.t_end:.4g} s"

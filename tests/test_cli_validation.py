@@ -49,3 +49,27 @@ def test_scene_prints_resolved_toml():
     r = run_pfdem("scene", "paper-baseline", "--set", "seed=3")
     assert r.returncode == 0
     assert "seed = 3" in r.stdout and "[interfaces.grain_boundary]" in r.stdout and "[[minerals]]" in r.stdout
+
+
+@pytest.mark.parametrize("ranks", [1, 2])
+def test_a_run_over_its_step_budget_stops_before_stepping_naming_the_cause(tmp_path, ranks):
+    """Unbreakable strengths (1e12 Pa) with the default energies: the consistency rule raises
+    every penalty to t0^2 / G_min = 2e24 Pa/m, a step of about 1e-13 s and a hundred million
+    steps to 32 us. The run stops before stepping, exit 2, one line naming solver.max_steps,
+    the raised penalty and the keys that set it; nothing is written. Within the budget the same
+    scene would run."""
+    out = tmp_path / "out"
+    sets = ["--set", "geometry.h_inner=1e-3", "--set", "geometry.h_outer=2e-3"]
+    for kind in ("intragranular", "grain_boundary"):
+        sets += ["--set", f"interfaces.{kind}.tensile_strength=1e12", "--set", f"interfaces.{kind}.shear_strength=1e12"]
+    r = run_pfdem("run", "paper-baseline", "-o", str(out), *sets, ranks=ranks)
+    assert r.returncode == 2, r.stderr
+    lines = [x for x in r.stderr.splitlines() if x.startswith("pfdem: error")]
+    assert len(lines) == 1, r.stderr
+    assert "solver.max_steps = 10000000" in lines[0] and "cohesive penalty sets it" in lines[0]
+    assert "raised to t0^2/G_min" in lines[0] and "mode_I_energy" in lines[0]
+    assert "Traceback" not in r.stderr and not out.exists()
+    # The bulk alone: a short run over a tiny budget names the bulk.
+    r = run_pfdem("run", "paper-baseline", "-o", str(out), "--set", "interfaces.model='none'",
+                  "--set", "solver.max_steps=10", "--set", "t_end=1e-6", ranks=ranks)
+    assert r.returncode == 2 and "the bulk sets it" in r.stderr and not out.exists(), r.stderr

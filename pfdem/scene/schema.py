@@ -170,6 +170,8 @@ class Solver:
                            "compute only the cells and edges the wave has reached (exact: same results)")
     flush_subnormals: bool = key(True, boolean(),
                                  "time loop with subnormal numbers (< 2.2e-308) flushed to zero (x86 FTZ/DAZ; speed)")
+    max_steps: int = key(10_000_000, positive(),
+                         "a run whose step count would exceed this stops before stepping (exit 2)")
 
 
 @dataclass

@@ -185,16 +185,18 @@ class Model:
         return self.X[nodes], self.part.cell_xy[nodes // 3].mean(1)
 
     # -------------------------------------------------------------- stable step
-    def stiffness_bound(self, contact_rows: np.ndarray | None = None) -> float:
+    def stiffness_bound(self, contact_rows: np.ndarray | None = None, edges: bool = True) -> float:
         """Largest omega^2 <= max_i sum_j |K_ij| / m_i (Gershgorin, per node and direction) on this
         rank: the bulk, the cohesive springs of the edges still in the kernel (released ones only
-        soften) and ``contact_rows`` (per node), the contact springs that may act on a node."""
+        soften; left out if not ``edges``) and ``contact_rows`` (per node), the contact springs
+        that may act on a node."""
         rows = np.zeros((self.nnodes, 2))
         if contact_rows is not None:
             rows += contact_rows[:, None]
         springs = np.zeros((self.nnodes, 2))
         bulk.stiffness_rows(self.bulk_cells, self.cell_nodes, self.grad, self.area, self.lam, self.mu, rows)
-        self.edges.spring_rows(springs)
+        if edges:
+            self.edges.spring_rows(springs)
         rows += springs
         adv = self.advanced
         if len(adv) == 0:

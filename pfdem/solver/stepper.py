@@ -91,6 +91,7 @@ class Simulation:
             self.body_force = np.zeros((self.model.nnodes, 2))
             self.body_force[adv] = self.model.mass[adv, None] * body_acceleration(*self.model.node_places(adv))
         self.step = timestep.StableStep(scene, self.model, self.contact, comm)
+        self.step.check_budget()  # before the kernels compile, before anything is written
         self.beta, self.dt_stable, self.nsteps = self.step.beta, self.step.dt_stable, self.step.nsteps
         kernels.warm_up()
         if self.contact.enabled:

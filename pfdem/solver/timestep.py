@@ -18,6 +18,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 from mpi4py import MPI
 
+from pfdem.errors import SceneError
+
 if TYPE_CHECKING:
     from pfdem.scene.schema import Scene
     from pfdem.solver.contact import Contact
@@ -42,6 +44,43 @@ class StableStep:
         self.dt = scene.t_end / self.nsteps
         self.dt_range = [self.dt, self.dt]  # smallest and largest step taken
         self.changes = 0
+
+    def check_budget(self) -> None:
+        """``solver.max_steps``: a run that would take more steps stops here, before it steps
+        (a SceneError on every rank: the count is the same on all), naming what sets the step."""
+        limit = self.scene.solver.max_steps
+        if self.nsteps <= limit:
+            return
+        error = SceneError(f"solver.max_steps = {limit}: the run would take {self.nsteps:,} steps of "
+                           f"{self.dt:.3g} s to t_end = {self.scene.t_end:.3g} s; {self.cause()}; shorten t_end, "
+                           f"change those keys or raise solver.max_steps")
+        error.collective = True
+        raise error
+
+    def cause(self) -> str:
+        """What sets the step (collective): the cohesive penalty, contact's penalty or the bulk,
+        by the Gershgorin bound of each added in turn, with the keys that set it."""
+        comm, model, scene = self.comm, self.model, self.scene
+
+        def steps(omega):
+            return int(math.ceil(scene.t_end / (scene.solver.cfl * 2.0 / omega)))
+
+        bulk = math.sqrt(comm.allreduce(model.stiffness_bound(None, edges=False), op=MPI.MAX))
+        edges = math.sqrt(comm.allreduce(model.stiffness_bound(None), op=MPI.MAX))
+        if edges > 2.0 * bulk:
+            k = comm.allreduce(float(model.edges.stiffness.max(initial=0.0)), op=MPI.MAX)
+            raised = model.edges.raised_count(comm)
+            text = (f"the cohesive penalty sets it (K up to {k:.3g} Pa/m; the bulk alone would take "
+                    f"{steps(bulk):,} steps), from interfaces.stiffness_factor (or interfaces.stiffness, "
+                    f"interfaces.<kind>.normal_stiffness, shear_stiffness)")
+            if raised:
+                text += (f", raised to t0^2/G_min on {raised:,} edges by interfaces.<kind>.tensile_strength, "
+                         f"shear_strength over mode_I_energy, mode_II_energy")
+            return text
+        if self.omega_max > 2.0 * edges:
+            return (f"contact's penalty sets it (contact.stiffness_factor; without it {steps(edges):,} steps)")
+        return ("the bulk sets it: the smallest element (geometry.h_inner) and the fastest wave (the minerals' "
+                "youngs_modulus, poisson_ratio, density)")
 
     def bound_omega(self, with_contact: bool) -> float:
         """omega_max over all ranks (collective): the Gershgorin bound of the bulk and the cohesive
