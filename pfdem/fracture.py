@@ -99,8 +99,10 @@ def path_preference(length: np.ndarray, grain_boundary: np.ndarray, broken: np.n
     - ``intragranular_broken_fraction`` = L_b,in / L_in;
     - ``gb_preference``, the odds ratio of the broken length's grain-boundary share against the
       share of the length available: (L_b,gb / L_b,in) / (L_gb / L_in), which is the ratio of the
-      two broken fractions above; 1 = no preference, None where no intragranular edge broke or
-      there is no grain boundary (a homogeneous material).
+      two broken fractions above; 1 = no preference.
+
+    Each is None where it is undefined: no broken edge outside the crushed zone (a shattered
+    specimen), no grain boundary (a homogeneous material), no intragranular edge broken.
 
     The sums run over every rank's owned edges, reduced once.
     """
@@ -113,12 +115,12 @@ def path_preference(length: np.ndarray, grain_boundary: np.ndarray, broken: np.n
     broken_gb, broken_in, all_gb, all_in = (float(x) for x in sums)
 
     def share(a, b):
-        return a / b if b > 0 else 0.0
+        return a / b if b > 0 else None
 
     debonded, cut = share(broken_gb, all_gb), share(broken_in, all_in)
     return {"intergranular_fraction_outside_crushed": share(broken_gb, broken_gb + broken_in),
             "grain_boundary_debonded_fraction": debonded, "intragranular_broken_fraction": cut,
-            "gb_preference": debonded / cut if cut > 0 and all_gb > 0 else None}
+            "gb_preference": debonded / cut if debonded is not None and cut else None}
 
 
 def _send_to_owners(comm, keys: np.ndarray, *columns: np.ndarray):

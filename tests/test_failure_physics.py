@@ -251,8 +251,12 @@ def test_the_preference_measures_on_a_synthetic_crack_set():
                                     MPI.COMM_SELF)
     assert even["gb_preference"] == pytest.approx(1.0)
     nothing = fracture.path_preference(length, gb, np.zeros(150, bool), radius, 0.0, MPI.COMM_SELF)
-    assert nothing["gb_preference"] is None
+    assert nothing["gb_preference"] is None and nothing["intergranular_fraction_outside_crushed"] is None
     # A homogeneous material has no grain boundary to prefer: undefined, not 0.
     uniform = fracture.path_preference(length, np.zeros(150, bool), broken, radius, 0.0, MPI.COMM_SELF)
-    assert uniform["gb_preference"] is None and uniform["intergranular_fraction_outside_crushed"] == 0.0
+    assert uniform["gb_preference"] is None and uniform["grain_boundary_debonded_fraction"] is None
+    assert uniform["intergranular_fraction_outside_crushed"] == 0.0
+    # A shattered specimen: everything inside the crushed zone, nothing outside to measure.
+    shattered = fracture.path_preference(length, gb, broken, radius, 1.0, MPI.COMM_SELF)
+    assert all(value is None for value in shattered.values())
 
