@@ -2,7 +2,7 @@
 
 A coarse paper ring for 2 us breaking under each option (friction on closed cracks, the
 Mohr-Coulomb criterion, deletion at full damage, Abaqus' penalty with brittle edges, the
-fractions read by area): the gauges and every field of every frame equal the serial run's in
+fractions read by area, edges broken beyond a short reach): the gauges and every field of every frame equal the serial run's in
 serial order, the energy totals to round-off (pfdem.output.compare --other-ranks).
 """
 
@@ -29,6 +29,8 @@ OPTIONS = {
     "abaqus-brittle": ["interfaces.stiffness=3e10", "interfaces.constitutive_thickness=1e-3",
                        "interfaces.consistency='brittle'"],
     "by-area": ["microstructure.fractions_by='area'"],
+    # edges broken outright as their faces part by 2 um (0.2 % of a 1 mm edge)
+    "reach": ["interfaces.separation_limit=0.002"],
 }
 
 
