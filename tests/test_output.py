@@ -1,7 +1,14 @@
 """The field writer keeps every frame it has written readable, and its index stays exact."""
 
+import os
+import subprocess
+import sys
+import time
+
+import h5py
 import meshio
 import numpy as np
+import pytest
 from mpi4py import MPI
 
 from pfdem.output.fields import FieldWriter
@@ -78,3 +85,40 @@ def test_each_xdmf_attribute_declares_its_arrays_number_type(tmp_path):
             assert (item.get("NumberType"), item.get("Precision")) == expected, a.get("Name")
             checked.add(a.get("Name"))
     assert {"mode", "damage", "kind", "grain", "displacement", "von_mises"} <= checked
+
+
+@pytest.mark.parametrize("ranks", [1, 2])
+def test_the_frames_written_so_far_can_be_read_while_the_run_writes(tmp_path, ranks):
+    """A run is watched as it goes: while it writes, fields.h5 opens in h5py and fields.xdmf in
+    meshio (ParaView's way in: the XDMF index, then the HDF5 file), and the frames flushed so far
+    read back whole; then the run finishes untroubled, with every frame."""
+    out = tmp_path / "out"
+    cmd = [sys.executable, "-m", "pfdem", "run", "paper-baseline", "-o", str(out), "-q", "--set", "t_end=12e-6",
+           "--set", "output.every=0.25e-6", "--set", "geometry.h_outer=1.2e-3"]
+    if ranks > 1:
+        cmd = ["mpirun", "-n", str(ranks), *cmd]
+    run = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=os.environ.copy())
+    seen = []
+    try:
+        deadline = time.monotonic() + 300
+        while run.poll() is None and time.monotonic() < deadline:
+            if (out / "fields.xdmf").exists():
+                with h5py.File(out / "fields.h5", "r") as f:
+                    frames = sorted(f["frames"]) if "frames" in f else []
+                    if len(frames) >= 2:
+                        stress = f[f"frames/{frames[1]}/stress"][:]
+                        seen.append((len(frames), stress.shape, bool(np.isfinite(stress).all())))
+                with meshio.xdmf.TimeSeriesReader(str(out / "fields.xdmf")) as reader:
+                    reader.read_points_cells()
+                    _, point_data, _ = reader.read_data(0)
+                    assert np.isfinite(point_data["displacement"]).all()
+                if len(seen) >= 2:
+                    break
+            time.sleep(0.2)
+        assert run.poll() is None, "the run ended before it could be watched: make it longer"
+    finally:
+        _, err = run.communicate(timeout=600)
+    assert run.returncode == 0, err
+    assert len(seen) >= 2 and all(ok for *_, ok in seen), seen
+    with h5py.File(out / "fields.h5", "r") as f:
+        assert len(f["frames"]) == 49 > seen[-1][0]  # 12 us every 0.25 us, and t = 0

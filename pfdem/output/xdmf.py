@@ -22,7 +22,9 @@ if TYPE_CHECKING:
 
 
 def open_h5(path: Path, comm: MPI.Comm) -> h5py.File:
-    """An h5py file for writing, with the MPI-IO driver when there is more than one rank."""
+    """An h5py file for writing, with the MPI-IO driver when there is more than one rank, and
+    without HDF5's file lock: a reader (h5py, meshio, ParaView) may open it while the run writes
+    it and read the frames flushed so far (with the lock it was refused: "unable to lock file")."""
     import h5py
 
     if comm.size > 1:
@@ -30,8 +32,8 @@ def open_h5(path: Path, comm: MPI.Comm) -> h5py.File:
             from pfdem.errors import PfdemError
 
             raise PfdemError("h5py was built without MPI: install the MPI build (Debian: python3-h5py-mpi)")
-        return h5py.File(path, "w", driver="mpio", comm=comm)
-    return h5py.File(path, "w")
+        return h5py.File(path, "w", driver="mpio", comm=comm, locking=False)
+    return h5py.File(path, "w", locking=False)
 
 
 def number_type(dtype: np.dtype) -> tuple[str, int]:
