@@ -232,14 +232,16 @@ def granite_figures(sweep: Path):
     with open(sweep / "summary.csv") as f:
         for row in csv.DictReader(f):
             print(row["case"], *(f"{k.split('.')[-1]}={float(row[k]):.4g}" for k in (
-                "fracture.intergranular_fraction", "fracture.broken.intragranular", "fracture.broken.grain_boundary",
+                "fracture.intergranular_fraction", "fracture.intergranular_fraction_outside_crushed",
+                "fracture.gb_preference", "fracture.broken.intragranular", "fracture.broken.grain_boundary",
                 "zones.crushed_radius_m", "zones.radial_cracks", "zones.max_radial_crack_m",
                 "zones.circumferential_cracks", "zones.circumferential_crack_length_m", "gauges.r8.ppv_m_s")
                 if k in row))
     print("\n## granite-gb-seeds: mean and std over seeds")
     with open(sweep / "statistics.csv") as f:
         for row in csv.DictReader(f):
-            keys = ("fracture.intergranular_fraction", "zones.crushed_radius_m", "zones.radial_cracks",
+            keys = ("fracture.intergranular_fraction", "fracture.intergranular_fraction_outside_crushed",
+                    "fracture.gb_preference", "zones.crushed_radius_m", "zones.radial_cracks",
                     "zones.circumferential_cracks")
             print(row["interfaces.grain_boundary.tensile_strength"], row["cases"],
                   *(f"{k.split('.')[-1]}={float(row[k + '.mean']):.4g}+-{float(row[k + '.std']):.2g}" for k in keys))
@@ -409,7 +411,7 @@ def as_run_figures(folders: dict) -> None:
         draw_zone_map(axes[0, col], sweep / case)
         draw_crack_map(axes[1, col], sweep / case)
         for row in range(2):
-            axes[row, col].set_title(f"{LABEL[case]}: {axes[row, col].get_title()}", fontsize=9)
+            axes[row, col].set_title(f"{LABEL[case]}\n{axes[row, col].get_title()}", fontsize=10)
     save(fig, figures / "as-run-maps.png")
     for case in ("gb-30", "gb-20"):
         pfdem("plot", str(sweep / case))
@@ -435,75 +437,105 @@ def principal(stress: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return c + r, c - r
 
 
+def peak_stresses(short: Path, crushed: float, h_inner: float) -> tuple:
+    """From a short run: the peak s1 at each gauge radius (the mean over its rays) before the wave
+    reflected from the outer boundary returns there, t < (2 R_out - R_in - r) / c_P, and the
+    peak s1 and compression |s3| over the cells outside the crushed zone (and the first layer of
+    cells) up to t < 2 (R_out - R_in) / c_P. Returns ({r: s1}, s1, |s3|, cells)."""
+    rin = 1.6125e-3
+    with open(short / "gauges.csv") as f:
+        rows = list(csv.DictReader(f))
+    at = {}
+    for radius in GAUGE_RADII:
+        window = (2 * OUTER_RADIUS - rin - radius) / P_WAVE
+        peak = {}
+        for r in rows:
+            if r["gauge"].startswith(f"r{int(radius * 1e3)}-") and float(r["t"]) <= window:
+                s1, _ = principal(np.array([float(r["sxx"]), float(r["syy"]), float(r["sxy"])]))
+                peak[r["gauge"]] = max(peak.get(r["gauge"], -np.inf), float(s1))
+        at[radius] = float(np.mean(list(peak.values())))
+    with h5py.File(short / "fields.h5", "r") as f:
+        cells = f["bulk/geometry"][:][f["bulk/topology"][:]].mean(1)
+        outside = np.hypot(*cells.T) > max(crushed, rin + h_inner)
+        times = frame_times(short)
+        s1max = s3max = 0.0
+        for k, frame in enumerate(sorted(f["frames"])):
+            if times[k] > 2 * (OUTER_RADIUS - rin) / P_WAVE:
+                break
+            s1, s3 = principal(f[f"frames/{frame}/stress"][:][outside])
+            s1max, s3max = max(s1max, float(s1.max())), max(s3max, float(-s3.min()))
+    return at, s1max, s3max, summary(short)["cells"]
+
+
 def mesh_check(work: Path) -> None:
-    """paper-as-run on the study's three meshes. A short run (6 us, fields every 0.1 us, gauges
-    at 3, 5, 7, 9 mm on four rays) gives the peak maximum principal stress s1 and the peak
-    compression |s3| at each gauge before the wave reflected from the outer boundary returns
-    there, t < (2 R_out - R_in - r) / c_P (c_P of quartz, the faster), and over the cells
-    outside the crushed zone up to t < 2 (R_out - R_in) / c_P; the full run gives the crack
-    figures at 32 us."""
+    """paper-as-run on the study's three meshes, and the same ring without cohesive edges (the
+    continuum under the same load: the bulk's own discretisation error). A short run (6 us,
+    fields every 0.1 us, gauges at 3, 5, 7, 9 mm on four rays) gives the peak stresses of
+    :func:`peak_stresses`; the full run (as-run only) the crack figures at 32 us."""
     gauges = ", ".join(f'{{name = "r{int(r * 1e3)}-{a}", position = [{r * np.cos(np.radians(a)):.6e}, '
                        f'{r * np.sin(np.radians(a)):.6e}]}}' for r in GAUGE_RADII for a in (0, 90, 180, 270))
-    peaks, cracks = {}, {}
+    variants = {"paper-as-run": [], "continuum (interfaces.model = none)": ["--set", "interfaces.model='none'"]}
+    print(f"\n## mesh check (c_P = {P_WAVE:.0f} m/s)")
+    for label, extra in variants.items():
+        tag = "" if not extra else "-continuum"
+        peaks, cracks = {}, {}
+        for name, (hi, ho) in MESHES.items():
+            sets = ["--set", f"geometry.h_inner={hi}", "--set", f"geometry.h_outer={ho}", *extra]
+            short, full = work / "mesh" / f"{name}{tag}-short", work / "mesh" / name
+            if not (short / "summary.json").exists():
+                pfdem("run", "paper-as-run", "-o", str(short), "-q", *sets, "--set", "t_end=6e-6",
+                      "--set", "output.every=1e-7", "--set", "output.history_every=1e-8", "--set", f"gauges=[{gauges}]")
+            crushed = 0.0
+            if not extra:
+                if not (full / "summary.json").exists():
+                    pfdem("run", "paper-as-run", "-o", str(full), "-q", *sets)
+                s_full = summary(full)
+                crushed = s_full["zones"]["crushed_radius_m"]
+                cracks[name] = (s_full["fracture"], s_full["zones"], s_full["cells"], s_full["wall_time_s"])
+            peaks[name] = peak_stresses(short, crushed, hi)
+        print(f"\n### {label}\n")
+        print("| mesh (h at bore / outer) | cells | " + " | ".join(f"s1 at {r * 1e3:.0f} mm" for r in GAUGE_RADII)
+              + " | s1 outside the crushed zone | compression there |")
+        print("| --- | ---: | " + " | ".join("---:" for _ in GAUGE_RADII) + " | ---: | ---: |")
+        base = peaks["baseline"]
+        for name, (at, s1max, s3max, ncells) in peaks.items():
+            hi, ho = MESHES[name]
+
+            def rel(x, ref, name=name):
+                return "" if name == "baseline" else f" ({(x - ref) / ref:+.1%})"
+
+            cols = [f"{at[r] / 1e6:.1f} MPa{rel(at[r], base[0][r])}" for r in GAUGE_RADII]
+            print(f"| {name} ({hi * 1e3:.1f} / {ho * 1e3:.1f} mm) | {ncells} | " + " | ".join(cols)
+                  + f" | {s1max / 1e6:.0f} MPa{rel(s1max, base[1])} | {s3max / 1e6:.0f} MPa{rel(s3max, base[2])} |")
+        if cracks:
+            print("\n| mesh | cells | crushed radius | radial cracks | circumferential cracks | intergranular fraction "
+                  "outside the crushed zone | debonded grain-boundary share | preference | wall time |")
+            print("| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
+            for name, (fr, z, ncells, wall) in cracks.items():
+                print(f"| {name} | {ncells} | {z['crushed_radius_m'] * 1e3:.2f} mm | {z['radial_cracks']} | "
+                      f"{z['circumferential_cracks']} | {fr['intergranular_fraction_outside_crushed']:.3f} | "
+                      f"{fr['grain_boundary_debonded_fraction']:.3f} | {fr['gb_preference']:.2f} | {wall:.1f} s |")
+
+
+def mesh_trend(work: Path, baseline: Path) -> None:
+    """paper-as-run-sweep (seed 1) on the coarse and fine meshes beside the baseline's: do the
+    zones and the trend survive the mesh?"""
+    print("\n### the study's four scenes under paper-as-run on each mesh (seed 1)\n")
+    print("| mesh | scene | crushed radius | radial cracks | circumferential cracks | intergranular fraction outside "
+          "the crushed zone | preference |")
+    print("| --- | --- | ---: | ---: | ---: | ---: | ---: |")
     for name, (hi, ho) in MESHES.items():
-        sets = ["--set", f"geometry.h_inner={hi}", "--set", f"geometry.h_outer={ho}"]
-        short, full = work / "mesh" / f"{name}-short", work / "mesh" / name
-        if not (short / "summary.json").exists():
-            pfdem("run", "paper-as-run", "-o", str(short), "-q", *sets, "--set", "t_end=6e-6",
-                  "--set", "output.every=1e-7", "--set", "output.history_every=1e-8", "--set", f"gauges=[{gauges}]")
-        if not (full / "summary.json").exists():
-            pfdem("run", "paper-as-run", "-o", str(full), "-q", *sets)
-        s_full = summary(full)
-        rin = 1.6125e-3
-        with open(short / "gauges.csv") as f:
-            rows = list(csv.DictReader(f))
-        at = {}
-        for radius in GAUGE_RADII:
-            window = (2 * OUTER_RADIUS - rin - radius) / P_WAVE
-            sel = [r for r in rows if r["gauge"].startswith(f"r{int(radius * 1e3)}-") and float(r["t"]) <= window]
-            st = np.array([[float(r["sxx"]), float(r["syy"]), float(r["sxy"])] for r in sel])
-            s1, s3 = principal(st)
-            by = {}
-            for g, a, b in zip((r["gauge"] for r in sel), s1, s3):
-                by.setdefault(g, [-np.inf, 0.0])
-                by[g] = [max(by[g][0], a), max(by[g][1], -b)]
-            at[radius] = (np.mean([v[0] for v in by.values()]), np.mean([v[1] for v in by.values()]))
-        crushed = s_full["zones"]["crushed_radius_m"]
-        with h5py.File(short / "fields.h5", "r") as f:
-            cells = f["bulk/geometry"][:][f["bulk/topology"][:]].mean(1)
-            outside = np.hypot(*cells.T) > max(crushed, rin + hi)
-            times = frame_times(short)
-            s1max, s3max = 0.0, 0.0
-            for k, frame in enumerate(sorted(f["frames"])):
-                if times[k] > 2 * (OUTER_RADIUS - rin) / P_WAVE:
-                    break
-                s1, s3 = principal(f[f"frames/{frame}/stress"][:][outside])
-                s1max, s3max = max(s1max, s1.max()), max(s3max, -s3.min())
-        peaks[name] = (at, s1max, s3max, summary(short)["cells"])
-        fr, z = s_full["fracture"], s_full["zones"]
-        cracks[name] = (fr, z, s_full["cells"], s_full["wall_time_s"])
-    print(f"\n## mesh check (paper-as-run; c_P = {P_WAVE:.0f} m/s)\n")
-    print("| mesh (h at bore / outer) | cells | " + " | ".join(f"s1 peak at {r * 1e3:.0f} mm" for r in GAUGE_RADII)
-          + " | s1 peak outside the crushed zone | peak compression there |")
-    print("| --- | ---: | " + " | ".join("---:" for _ in GAUGE_RADII) + " | ---: | ---: |")
-    base = peaks["baseline"]
-    for name, (at, s1max, s3max, ncells) in peaks.items():
-        hi, ho = MESHES[name]
-
-        def rel(x, ref, name=name):
-            return "" if name == "baseline" else f" ({(x - ref) / ref:+.1%})"
-
-        cols = [f"{at[r][0] / 1e6:.1f} MPa{rel(at[r][0], base[0][r][0])}" for r in GAUGE_RADII]
-        print(f"| {name} ({hi * 1e3:.1f} / {ho * 1e3:.1f} mm) | {ncells} | " + " | ".join(cols)
-              + f" | {s1max / 1e6:.0f} MPa{rel(s1max, base[1])} | {s3max / 1e6:.0f} MPa{rel(s3max, base[2])} |")
-    print("\n(gauge figures: the mean over the four rays of each radius of the peak s1 in the window)\n")
-    print("| mesh | cells | crushed radius | radial cracks | circumferential cracks | intergranular fraction outside "
-          "the crushed zone | debonded grain-boundary share | preference | wall time |")
-    print("| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
-    for name, (fr, z, ncells, wall) in cracks.items():
-        print(f"| {name} | {ncells} | {z['crushed_radius_m'] * 1e3:.2f} mm | {z['radial_cracks']} | "
-              f"{z['circumferential_cracks']} | {fr['intergranular_fraction_outside_crushed']:.3f} | "
-              f"{fr['grain_boundary_debonded_fraction']:.3f} | {fr['gb_preference']:.2f} | {wall:.1f} s |")
+        folder = baseline if name == "baseline" else work / "mesh" / f"trend-{name}"
+        if name != "baseline":
+            pfdem("sweep", "paper-as-run-sweep", "-o", str(folder), "-q", "--set", f"geometry.h_inner={hi}",
+                  "--set", f"geometry.h_outer={ho}")
+        with open(folder / "summary.csv") as f:
+            for r in csv.DictReader(f):
+                pref = figure(r, "fracture.gb_preference")
+                print(f"| {name} | {r['case']} | {figure(r, 'zones.crushed_radius_m') * 1e3:.2f} mm | "
+                      f"{figure(r, 'zones.radial_cracks'):.0f} | {figure(r, 'zones.circumferential_cracks'):.0f} | "
+                      f"{figure(r, 'fracture.intergranular_fraction_outside_crushed'):.3f} | "
+                      + (f"{pref:.2f} |" if np.isfinite(pref) else "- |"))
 
 
 def shrink(folder: Path):
@@ -529,6 +561,7 @@ def main():
     readings_figures(readings)
     as_run_figures(readings["as-run"])
     mesh_check(work)
+    mesh_trend(work, readings["as-run"][1])
     pfdem("plot", str(readings["si-printed"][1] / "gb-30"))
     paper_figures(readings["si-printed"][1])
     load_figures(work / "granite-load-sweep")
