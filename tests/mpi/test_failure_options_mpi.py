@@ -2,8 +2,9 @@
 
 A coarse paper ring for 2 us breaking under each option (friction on closed cracks, the
 Mohr-Coulomb criterion, deletion at full damage, Abaqus' penalty with brittle edges, the
-fractions read by area, edges broken beyond a short reach): the gauges and every field of every frame equal the serial run's in
-serial order, the energy totals to round-off (pfdem.output.compare --other-ranks).
+fractions read by area, edges broken beyond a short reach): the gauges and every field of
+every frame equal the serial run's in serial order, the energy totals to round-off
+(pfdem.output.compare --other-ranks).
 """
 
 import sys
