@@ -122,3 +122,33 @@ def test_the_frames_written_so_far_can_be_read_while_the_run_writes(tmp_path, ra
     assert len(seen) >= 2 and all(ok for *_, ok in seen), seen
     with h5py.File(out / "fields.h5", "r") as f:
         assert len(f["frames"]) == 49 > seen[-1][0]  # 12 us every 0.25 us, and t = 0
+
+
+def test_runs_on_other_rank_counts_may_differ_by_round_off_only_in_summed_figures(tmp_path):
+    """pfdem.output.compare --other-ranks: a figure reduced from each rank's share (a crack
+    length, the preference, a zone's crack length) may differ in its last bits; a count or a
+    crushed radius may not, nor may a summed figure by more than round-off."""
+    import json
+
+    from pfdem.output.compare import summary_differences
+
+    base = {"fracture": {"gb_preference": 1.7397589106165425, "broken": {"intragranular": 240}},
+            "zones": {"radial_crack_length_m": 0.017023560348783946, "crushed_radius_m": 2.031875e-3,
+                      "radial_cracks": 7}}
+
+    def write(name, **changes):
+        folder = tmp_path / name
+        folder.mkdir()
+        data = json.loads(json.dumps(base))
+        for key, value in changes.items():
+            group, figure = key.split("__")
+            data[group][figure] = value
+        (folder / "summary.json").write_text(json.dumps(data))
+        return folder
+
+    a = write("a")
+    assert summary_differences(a, write("b", fracture__gb_preference=1.7397589106165432,
+                                        zones__radial_crack_length_m=0.01702356034878395), other_ranks=True) == []
+    assert summary_differences(a, write("c", fracture__gb_preference=1.7397589106165432)) != []  # same ranks: exact
+    assert summary_differences(a, write("d", zones__radial_cracks=8), other_ranks=True) != []
+    assert summary_differences(a, write("e", fracture__gb_preference=1.74), other_ranks=True) != []

@@ -12,7 +12,8 @@ ones.
 ``--other-ranks`` compares runs on different numbers of ranks: each rank writes its own
 cells' and edges' rows, so the rows of ``fields.h5`` are compared in serial id order
 (``cell_id``, ``edge_id``); totals that are sums of each rank's share (the energies, the
-crack and damaged lengths) may differ by round-off (:data:`ROUND_OFF`, docs/index.md); and
+crack and damaged lengths, the preference measures and the zones' crack lengths, which are
+ratios or sums of such sums) may differ by round-off (:data:`ROUND_OFF`, docs/index.md); and
 the contact search's counters, which count each rank's own candidate lists, are not
 compared (:data:`PER_RANK_KEYS`).
 """
@@ -35,7 +36,10 @@ PER_RANK_KEYS = ("active_set.skipped_cell_steps_fraction", "contact.additions", 
                  "contact.pair_evaluations",
                  "contact.pairs_skipped_apart", "contact.rebuilds")
 #: summary.json keys that are sums of each rank's share of a total: equal to round-off only.
-SUMMED_KEYS = ("energy.", "fracture.crack_length_m.", "fracture.damaged_length_m.", "fracture.intergranular_fraction")
+SUMMED_KEYS = ("energy.", "fracture.crack_length_m.", "fracture.damaged_length_m.", "fracture.intergranular_fraction",
+               "fracture.intergranular_fraction_outside_crushed", "fracture.grain_boundary_debonded_fraction",
+               "fracture.intragranular_broken_fraction", "fracture.gb_preference", "zones.radial_crack_length_m",
+               "zones.radial_crack_path_m", "zones.max_radial_crack_m", "zones.circumferential_crack_length_m")
 HISTORIES = ("gauges.csv", "energy.csv", "load.csv")
 #: Relative tolerance of the summed totals between rank counts.
 ROUND_OFF = 1e-12
