@@ -85,7 +85,8 @@ def parser() -> argparse.ArgumentParser:
         "--long-end": ("1e-3", "s, the length of the long run")})
     bench_command("speed", "time-loop throughput by phase, memory, the roofline (medians)", {
         "--cases": ("paper,200k",
-                    "comma-separated: paper, paper-adaptive, paper-nocontact, paper-full, paper-1us, 200k, 200k-full"),
+                    "comma-separated: paper, paper-adaptive, paper-nocontact, paper-full, paper-1us, 200k, 200k-full, "
+                    "200k-fracture"),
         "--ranks": ("1,2", "comma-separated rank counts"),
         "--repeat": ("3", "runs per case and rank count (the median is reported)")})
     return p

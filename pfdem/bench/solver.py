@@ -33,6 +33,10 @@ CASES = {  # case -> the scene settings it runs the paper baseline with
 # themselves, and what the active set saves.
 CASES["200k-full"] = CASES["200k"] + ["solver.active_set=false"]
 CASES["paper-full"] = CASES["paper"] + ["solver.active_set=false"]
+# The 200k ring through fracture and contact, as users run it: the first 4 us of the blast
+# (about 70 % of its edges broken by 2 us), histories as the paper baseline writes them.
+CASES["200k-fracture"] = ["geometry.h_inner=0.06e-3", "geometry.h_outer=0.06e-3", "t_end=4e-6", "output.every=0",
+                          "output.history_every=0.05e-6"]
 # The first microsecond of the paper baseline: a quick check that the benchmark runs.
 CASES["paper-1us"] = ["t_end=1e-6"]
 # The paper baseline until it has shattered (contact on, the list rebuilt and extended): a run that
