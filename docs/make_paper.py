@@ -231,7 +231,7 @@ def granite_figures(sweep: Path):
     print("\n## granite-gb-seeds: per case")
     with open(sweep / "summary.csv") as f:
         for row in csv.DictReader(f):
-            print(row["case"], *(f"{k.split('.')[-1]}={float(row[k]):.4g}" for k in (
+            print(row["case"], *(f"{k.split('.')[-1]}={figure(row, k):.4g}" for k in (
                 "fracture.intergranular_fraction", "fracture.intergranular_fraction_outside_crushed",
                 "fracture.gb_preference", "fracture.broken.intragranular", "fracture.broken.grain_boundary",
                 "zones.crushed_radius_m", "zones.radial_cracks", "zones.max_radial_crack_m",
@@ -244,7 +244,7 @@ def granite_figures(sweep: Path):
                     "fracture.gb_preference", "zones.crushed_radius_m", "zones.radial_cracks",
                     "zones.circumferential_cracks")
             print(row["interfaces.grain_boundary.tensile_strength"], row["cases"],
-                  *(f"{k.split('.')[-1]}={float(row[k + '.mean']):.4g}+-{float(row[k + '.std']):.2g}" for k in keys))
+                  *(f"{k.split('.')[-1]}={figure(row, k + '.mean'):.4g}+-{figure(row, k + '.std'):.2g}" for k in keys))
 
 
 def toml_value(value) -> str:
@@ -511,10 +511,14 @@ def mesh_check(work: Path) -> None:
             print("\n| mesh | cells | crushed radius | radial cracks | circumferential cracks | intergranular fraction "
                   "outside the crushed zone | debonded grain-boundary share | preference | wall time |")
             print("| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
+            def shown(x, form):
+                return "-" if x is None else format(x, form)
+
             for name, (fr, z, ncells, wall) in cracks.items():
                 print(f"| {name} | {ncells} | {z['crushed_radius_m'] * 1e3:.2f} mm | {z['radial_cracks']} | "
-                      f"{z['circumferential_cracks']} | {fr['intergranular_fraction_outside_crushed']:.3f} | "
-                      f"{fr['grain_boundary_debonded_fraction']:.3f} | {fr['gb_preference']:.2f} | {wall:.1f} s |")
+                      f"{z['circumferential_cracks']} | {shown(fr['intergranular_fraction_outside_crushed'], '.3f')} | "
+                      f"{shown(fr['grain_boundary_debonded_fraction'], '.3f')} | {shown(fr['gb_preference'], '.2f')} | "
+                      f"{wall:.1f} s |")
 
 
 def mesh_trend(work: Path, baseline: Path) -> None:

@@ -283,8 +283,13 @@ def sweep_groups(out: Path, meta: dict, rows: list[dict]) -> tuple[str, dict]:
     """The cases of a sweep grouped for its figures: by the value of a varied numeric key that
     determines every other varied key (seeds aside), mean and spread over each group's seeds;
     else case by case. Returns (the key or "case", {value or case name: rows})."""
-    def value(r, key):  # a case that leaves the key at its base value: its resolved scene's
-        return r[key] if r.get(key, "") != "" else scene_value(out / r["case"] / "scene.toml", key)
+    def value(r, key):  # a case that leaves the key at its base value: its resolved scene's (None: not given)
+        if r.get(key, "") != "":
+            return r[key]
+        try:
+            return scene_value(out / r["case"] / "scene.toml", key)
+        except KeyError:
+            return None
 
     def number(x):
         try:
@@ -300,7 +305,11 @@ def sweep_groups(out: Path, meta: dict, rows: list[dict]) -> tuple[str, dict]:
         groups = {}
         for x, r in zip(values, rows):
             groups.setdefault(x, []).append(r)
-        if all(len({str(value(r, other)) for r in group}) == 1 for other in varied for group in groups.values()):
+        def same(other, group):  # one value of the other key in the group (1 and 1.0 alike)
+            return len({number(value(r, other)) if number(value(r, other)) is not None else str(value(r, other))
+                        for r in group}) == 1
+
+        if all(same(other, group) for other in varied for group in groups.values()):
             return key, {x: groups[x] for x in sorted(groups)}
     return "case", {r["case"]: [r] for r in rows}
 
@@ -333,6 +342,10 @@ def plot_sweep(out: Path) -> list[Path]:
     out = Path(out)
     meta = json.loads((out / "sweep.json").read_text())
     rows = [r for r in csv.DictReader(open(out / "summary.csv")) if r["status"] == "done"]
+    if not rows:
+        from pfdem.errors import PfdemError
+
+        raise PfdemError(f"{out}: no case of the sweep is done yet (summary.csv): nothing to draw")
     key, groups = sweep_groups(out, meta, rows)
     xs = list(groups)
     labels, positions = (None, xs) if key != "case" else (xs, list(range(len(xs))))

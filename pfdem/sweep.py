@@ -235,7 +235,8 @@ def flatten(data: dict, prefix: str = "") -> dict:
 
 
 def write_tables(sweep: Sweep, out: Path, status: dict) -> None:
-    """OUT/summary.csv and OUT/statistics.csv from the cases finished so far (written atomically)."""
+    """OUT/summary.csv and OUT/statistics.csv from the cases finished so far (written atomically).
+    The statistics of a figure run over the cases of a group where it is defined (not null)."""
     keys = list(dict.fromkeys(k for c in sweep.cases for k in {**sweep.common, **c.overrides}))
     rows = []
     for case in sweep.cases:
@@ -262,8 +263,10 @@ def write_tables(sweep: Sweep, out: Path, status: dict) -> None:
         entry = dict(zip(["scene", *varied], group_key))
         entry["cases"] = len(members)
         for col in columns:
-            vals = [m.get(col) for m in members]
-            if col in keys or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in vals):
+            # over the members where the figure is defined (a preference is null where nothing broke)
+            vals = [v for v in (m.get(col) for m in members) if v is not None]
+            if col in keys or not vals or not all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                                                  for v in vals):
                 continue
             mean = sum(vals) / len(vals)
             entry[f"{col}.mean"] = mean

@@ -102,7 +102,8 @@ def test_an_edge_too_soft_for_its_energy_fails_at_once_dissipating_what_it_held(
 def hinged_edge(angles, kn=1e12, strength=1e12, reach=0.5):
     """An edge of 1 mm along x, face A fixed, face B hinged at point 0 and swung open by each of
     ``angles`` (rad) in turn, its frame the current one. Returns per angle (|point forces|,
-    dissipated, released count), and the energy the edge held after each pass."""
+    dissipated, released count), the energy the edge held after each pass, the final damage
+    each pass's separations (d_n, d_s) at point 1 and the points' initiation modes."""
     node_a, node_b = np.array([[0, 1]]), np.array([[2, 3]])
     n, t = np.array([[0.0, 1.0]]), np.array([[1.0, 0.0]])
     length = 1e-3
@@ -111,7 +112,7 @@ def hinged_edge(angles, kn=1e12, strength=1e12, reach=0.5):
     mode, point_force, couple = np.full(2, -1, np.int8), np.zeros((2, 2)), np.zeros((1, 2))
     stiffness, owned = np.array([[kn, kn]]), np.ones(1, bool)
     X = np.array([[0.0, 0.0], [length, 0.0], [0.0, 0.0], [length, 0.0]])
-    rows, held = [], []
+    rows, held, separations = [], [], []
     for angle in angles:
         x = X.copy()
         x[3] = length * np.array([np.cos(angle), np.sin(angle)])
@@ -120,27 +121,39 @@ def hinged_edge(angles, kn=1e12, strength=1e12, reach=0.5):
             table, damage, dn, ds, owned, mode, point_force, couple, np.zeros((2, 1), np.int64), slip, 0.0, reach)
         rows.append((np.abs(point_force).max() + np.abs(couple).max(), lost, released))
         held.append(cohesive.cohesive_energy(dn, ds, damage, stiffness, np.full(1, length), owned, slip, 0.0))
-    return rows, held, damage
+        separations.append((dn[1], ds[1]))
+    return rows, held, damage, separations, mode
 
 
 def test_an_edge_swung_past_its_reach_breaks_and_leaves_with_what_it_held():
     """A face hinged open like a door: point 1 parts by 2 L sin(theta / 2), which passes L / 2 at
     theta = 28.96 deg. Up to there the unbreakable edge holds the elastic energy of its
-    separations; beyond it the edge breaks, dissipating exactly what it held, and carries no
-    force however far the face swings on (as it neared 180 deg, the mid-line of the two faces
-    would shrink to nothing and its frame turn over, reading the opening as a full compression)."""
+    separations; beyond it the edge breaks, dissipating what it held plus the work of its last
+    traction over the breaking step (trapezoidal, down to zero: K d_old . (d_new - d_old) w / 2,
+    d_new in the current frame, whose mid-line is L t_0 + u_B1 / 2), and carries no force
+    however far the face swings on (as it neared 180 deg, the mid-line of the two faces would
+    shrink to nothing and its frame turn over, reading the opening as a full compression)."""
     angles = np.radians(np.arange(1.0, 180.0, 1.0))
-    rows, held, damage = hinged_edge(angles)
+    kn, length = 1e12, 1e-3
+    rows, held, damage, separations, mode = hinged_edge(angles, kn=kn)
     breaks = int(np.argmax([released for *_, released in rows]))
     assert np.degrees(angles[breaks]) == pytest.approx(29.0)  # the first whole degree past 28.96
     assert all(force > 0 and lost == 0.0 for force, lost, _ in rows[:breaks])
     force, lost, _ = rows[breaks]
-    assert held[breaks - 1] > 0 and lost == pytest.approx(held[breaks - 1], rel=1e-12)
+    jump = length * np.array([np.cos(angles[breaks]) - 1.0, np.sin(angles[breaks])])  # u_B1
+    mid = np.array([length, 0.0]) + jump / 2
+    t = mid / np.linalg.norm(mid)
+    new = np.array([jump @ np.array([-t[1], t[0]]), jump @ t])
+    old = np.array(separations[breaks - 1])
+    expected = held[breaks - 1] + 0.5 * (length / 2) * kn * old @ (new - old)
+    assert held[breaks - 1] > 0 and lost == pytest.approx(expected, rel=1e-12)
+    assert lost > held[breaks - 1]  # the edge was still being stretched
+    assert mode[1] == 0  # it never initiated: broken by its opening, which is mostly normal
     assert all(force == 0.0 and released == 1 for force, _, released in rows[breaks:])
     assert sum(lost for _, lost, _ in rows[breaks + 1:]) == 0.0 and held[-1] == 0.0
     assert (damage == 1.0).all()
     # A reach beyond the swing keeps the edge whole: it never breaks.
-    whole, _, intact = hinged_edge(angles[:60], reach=10.0)
+    whole, _, intact, _, _ = hinged_edge(angles[:60], reach=10.0)
     assert all(released == 0 for *_, released in whole) and (intact == 0.0).all()
 
 

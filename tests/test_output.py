@@ -152,3 +152,26 @@ def test_runs_on_other_rank_counts_may_differ_by_round_off_only_in_summed_figure
     assert summary_differences(a, write("c", fracture__gb_preference=1.7397589106165432)) != []  # same ranks: exact
     assert summary_differences(a, write("d", zones__radial_cracks=8), other_ranks=True) != []
     assert summary_differences(a, write("e", fracture__gb_preference=1.74), other_ranks=True) != []
+
+
+def test_an_h5py_that_cannot_drop_the_lock_writes_locked_with_one_warning(tmp_path, capsys):
+    """h5py < 3.5 has no ``locking`` argument: the file is still written, locked, and the user
+    is told once that it can be read only after the run."""
+    from pfdem.output.xdmf import _unlocked
+
+    class OldH5py:
+        class version:
+            version, hdf5_version = "3.4.0", "1.10.6"
+
+        @staticmethod
+        def File(path, mode, **kw):
+            if "locking" in kw:
+                raise TypeError("__init__() got an unexpected keyword argument 'locking'")
+            return h5py.File(path, mode, **kw)
+
+    with _unlocked(OldH5py, tmp_path / "fields.h5", MPI.COMM_SELF) as f:
+        f["x"] = np.arange(3)
+    err = capsys.readouterr().err
+    assert err.count("pfdem: warning") == 1 and "locks fields.h5" in err
+    with h5py.File(tmp_path / "fields.h5", "r") as f:
+        assert list(f["x"][:]) == [0, 1, 2]

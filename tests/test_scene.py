@@ -59,14 +59,15 @@ def test_penalty_consistency_warning_names_kind_and_remedy():
 
 def test_a_law_that_completes_beyond_an_edges_reach_is_warned_of():
     """Table 1 in SI with Abaqus' penalty, E_nn = 3e10 Pa over T0 = 1 m, brittle: the grain
-    boundaries initiate at t0 / K = 30e6 / 3e10 = 1 mm of opening, beyond half the 0.5 mm edges
-    at the borehole; the defaults complete at 2 G / t0 = 33 nm and are not warned of."""
+    boundaries initiate at t0 / K = 30e6 / 3e10 = 1 mm of opening, beyond half the shortest
+    edges (about h_inner / 2 = 0.25 mm); the defaults complete at 2 G / t0 = 33 nm and are not
+    warned of, nor is the same scene with a reach of 10 edge lengths (2 mm in shear < 2.5 mm)."""
     sets = ["interfaces.stiffness=3e10", "interfaces.consistency='brittle'"]
     w = warnings(load_scene("paper-baseline", sets))
     assert any("grain_boundary mode I " in x and "0.001 m" in x and "separation_limit" in x for x in w)
     assert not any("separation_limit" in x for x in warnings(load_scene("paper-baseline")))
     assert not any("separation_limit" in x for x in warnings(load_scene("paper-baseline",
-                                                                          [*sets, "interfaces.separation_limit=5"])))
+                                                                          [*sets, "interfaces.separation_limit=10"])))
 
 
 def test_unknown_key_suggests_the_right_one():

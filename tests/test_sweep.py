@@ -233,3 +233,22 @@ def test_an_interrupted_sweep_stops_the_cases_it_started(tmp_path):
     rows = list(csv.DictReader(open(out / "summary.csv")))
     assert [r["status"] for r in rows] == ["pending", "pending"]
     assert not any((out / f"case-00{k}" / "summary.json").exists() for k in (0, 1))
+
+
+def test_the_statistics_of_a_figure_run_over_the_seeds_where_it_is_defined(tmp_path):
+    """Three seeds of one scene; on one of them nothing broke outside the crushed zone, so its
+    preference is null: the mean and spread of the preference are those of the other two, and
+    the figures defined on every seed keep all three."""
+    from pfdem.sweep import Case, Sweep, write_tables
+
+    cases = [Case(f"s{seed}", "paper-baseline", {"seed": seed}) for seed in (1, 2, 3)]
+    for case, preference, broken in zip(cases, (2.0, None, 4.0), (10, 20, 30)):
+        (tmp_path / case.name).mkdir()
+        (tmp_path / case.name / "summary.json").write_text(
+            json.dumps({"fracture": {"gb_preference": preference, "broken": broken}}))
+    write_tables(Sweep(cases, {}), tmp_path, {c.name: "done" for c in cases})
+    with open(tmp_path / "statistics.csv") as f:
+        (row,) = list(csv.DictReader(f))
+    assert float(row["fracture.gb_preference.mean"]) == 3.0
+    assert float(row["fracture.gb_preference.std"]) == pytest.approx(2 ** 0.5)
+    assert float(row["fracture.broken.mean"]) == 20.0 and row["cases"] == "3"

@@ -32,8 +32,24 @@ def open_h5(path: Path, comm: MPI.Comm) -> h5py.File:
             from pfdem.errors import PfdemError
 
             raise PfdemError("h5py was built without MPI: install the MPI build (Debian: python3-h5py-mpi)")
-        return h5py.File(path, "w", driver="mpio", comm=comm, locking=False)
-    return h5py.File(path, "w", locking=False)
+        return _unlocked(h5py, path, comm, driver="mpio", comm=comm)
+    return _unlocked(h5py, path, comm)
+
+
+def _unlocked(h5py, path: Path, comm: MPI.Comm, **kw) -> h5py.File:
+    """h5py.File(path, "w", locking=False), or with a one-line warning and the lock where this
+    h5py (< 3.5) or HDF5 (1.12.0, < 1.10.7) cannot open a file without it."""
+    try:
+        return h5py.File(path, "w", locking=False, **kw)
+    except (TypeError, ValueError) as exc:
+        if "lock" not in str(exc):
+            raise
+        if comm.rank == 0:
+            import sys
+
+            print(f"pfdem: warning: this h5py {h5py.version.version} / HDF5 {h5py.version.hdf5_version} locks "
+                  f"{path.name} while the run writes it: it can be read once the run has ended", file=sys.stderr)
+        return h5py.File(path, "w", **kw)
 
 
 def number_type(dtype: np.dtype) -> tuple[str, int]:

@@ -135,7 +135,8 @@ def warnings(scene: Scene) -> list[str]:
 
     Reach: an edge breaks outright once its faces part by more than ``separation_limit`` times
     its length. A law whose separation at initiation, t0 / K, or at full damage, 2 G / t0,
-    passes that on the smallest edges (``h_inner``) is cut short there: warned of.
+    passes that on the shortest edges (about ``h_inner / 2``: 0.26 mm on the paper baseline's
+    mesh at h_inner = 0.5 mm) is cut short there: warned of.
     """
     from pfdem.laws.cohesive import penalty_stiffness
 
@@ -166,12 +167,12 @@ def warnings(scene: Scene) -> list[str]:
                 it.consistency == "raise") else stiffness
             completes = t0 / used if energy <= stored and it.consistency == "brittle" else max(t0 / used,
                                                                                             2 * energy / t0)
-            reach = it.separation_limit * scene.geometry.h_inner
+            reach = it.separation_limit * 0.5 * scene.geometry.h_inner
             if completes > reach:
                 out.append(
                     f"interfaces.{kind} mode {mode} ({what}): the law completes at a separation of {completes:.3g} m, "
-                    f"beyond interfaces.separation_limit x geometry.h_inner = {reach:.3g} m: such edges break "
-                    f"outright before their law has run its course (docs/theory.md)")
+                    f"beyond interfaces.separation_limit x the shortest edges (about geometry.h_inner / 2) = "
+                    f"{reach:.3g} m: such edges break outright before their law has run its course (docs/theory.md)")
             if energy > stored:
                 continue
             needed = t0**2 / (2 * energy)

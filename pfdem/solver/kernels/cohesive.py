@@ -218,8 +218,11 @@ def cohesive_forces(u: np.ndarray, active: np.ndarray, node_a: np.ndarray, node_
     turns over, which would read as a full compression). Both its points take D = 1, its
     state is zeroed (d_n = d_s = slip = 0, no force, no couple), the owned edge dissipates the
     energy its points held after the last pass (the same terms as the energy held,
-    :func:`cohesive_energy`), and the edge is listed as fully damaged (if it was not) and as
-    ready to leave the kernel, whatever the sign of its d_n.
+    :func:`cohesive_energy`) plus the work of their last tractions over this step, down to
+    zero (trapezoidal: (t_old . (d_new - d_old)) / 2 w, d_new in the current frame), a point
+    that never initiated records the mode of its opening (tensile where |d_n| >= |d_s|), and
+    the edge is listed as fully damaged (if it was not) and as ready to leave the kernel,
+    whatever the sign of its d_n.
 
     ``normal``, ``tangent``, ``length``, ``stiffness``, ``damage``, ``dn``, ``ds``, ``point_force`` and
     ``couple`` must be writable, C-ordered float64 arrays and ``law`` int8, as the model keeps
@@ -279,17 +282,33 @@ def cohesive_forces(u: np.ndarray, active: np.ndarray, node_a: np.ndarray, node_
             gx0, gy0 = u[b0, 0] - u[a0, 0], u[b0, 1] - u[a0, 1]
             gx1, gy1 = u[b1, 0] - u[a1, 0], u[b1, 1] - u[a1, 1]
             gap0, gap1 = gx0 * gx0 + gy0 * gy0, gx1 * gx1 + gy1 * gy1
+            nx, ny = normal[e, 0], normal[e, 1]
+            tx, ty = tangent[e, 0], tangent[e, 1]
+            inv_len = 0.0
+            if current_frame:
+                nx, ny, tx, ty, inv_len = _current_frame(
+                    length[e], nx, ny, tx, ty, 0.5 * (u[a1, 0] + u[b1, 0] - u[a0, 0] - u[b0, 0]),
+                    0.5 * (u[a1, 1] + u[b1, 1] - u[a0, 1] - u[b0, 1]))
             if gap0 > reach_l2 or gap1 > reach_l2:
                 # Broken beyond its reach (see above): it lets go of what it held and leaves.
                 for p in range(2):
                     k = e2 + np.uint64(p)
+                    jx, jy = (gx0, gy0) if p == 0 else (gx1, gy1)
+                    new_n, new_s = jx * nx + jy * ny, jx * tx + jy * ty
+                    before = damage[k]
+                    if before == 0.0 and init_mode[k] < 0:  # never initiated: the mode of its opening
+                        init_mode[k] = 0 if abs(new_n) >= abs(new_s) else 1
                     if owned[e]:
-                        old_n, old_s, before = old[p + p], old[p + p + 1], damage[k]
-                        held = 0.5 * (normal_scalar(old_n, before, kn) * old_n
-                                      + shear_scalar(old_s, before, ks) * old_s)
+                        old_n, old_s = old[p + p], old[p + p + 1]
+                        tn_old = normal_scalar(old_n, before, kn)
+                        ts_old = shear_scalar(old_s, before, ks)
+                        held = 0.5 * (tn_old * old_n + ts_old * old_s)
                         if friction and before > 0.0:
                             tau_old = ks * (old_s - slip[k])
                             held += before * tau_old * tau_old / (2.0 * ks)
+                            ts_old += before * tau_old
+                        if tn_old != 0.0 or ts_old != 0.0:  # its traction's work over this step, down to zero
+                            held += 0.5 * (tn_old * (new_n - old_n) + ts_old * (new_s - old_s))
                         dissipated += w * held
                     damage[k] = 1.0
                     dn[k] = ds[k] = slip[k] = 0.0
@@ -301,13 +320,6 @@ def cohesive_forces(u: np.ndarray, active: np.ndarray, node_a: np.ndarray, node_
                 events[1, released] = e
                 released += 1
                 continue
-            nx, ny = normal[e, 0], normal[e, 1]
-            tx, ty = tangent[e, 0], tangent[e, 1]
-            inv_len = 0.0
-            if current_frame:
-                nx, ny, tx, ty, inv_len = _current_frame(
-                    length[e], nx, ny, tx, ty, 0.5 * (u[a1, 0] + u[b1, 0] - u[a0, 0] - u[b0, 0]),
-                    0.5 * (u[a1, 1] + u[b1, 1] - u[a0, 1] - u[b0, 1]))
             row = law[e]
             tn0, ts0, gI, gII, tan_phi = table[row, 0], table[row, 1], table[row, 2], table[row, 3], table[row, 4]
             full = True
