@@ -169,7 +169,7 @@ def test_an_h5py_that_cannot_drop_the_lock_writes_locked_with_one_warning(tmp_pa
                 raise TypeError("__init__() got an unexpected keyword argument 'locking'")
             return h5py.File(path, mode, **kw)
 
-    with _unlocked(OldH5py, tmp_path / "fields.h5", MPI.COMM_SELF) as f:
+    with _unlocked(OldH5py, tmp_path / "fields.h5", 0) as f:
         f["x"] = np.arange(3)
     err = capsys.readouterr().err
     assert err.count("pfdem: warning") == 1 and "locks fields.h5" in err

@@ -32,11 +32,11 @@ def open_h5(path: Path, comm: MPI.Comm) -> h5py.File:
             from pfdem.errors import PfdemError
 
             raise PfdemError("h5py was built without MPI: install the MPI build (Debian: python3-h5py-mpi)")
-        return _unlocked(h5py, path, comm, driver="mpio", comm=comm)
-    return _unlocked(h5py, path, comm)
+        return _unlocked(h5py, path, comm.rank, driver="mpio", comm=comm)
+    return _unlocked(h5py, path, comm.rank)
 
 
-def _unlocked(h5py, path: Path, comm: MPI.Comm, **kw) -> h5py.File:
+def _unlocked(h5py, path: Path, rank: int, **kw) -> h5py.File:
     """h5py.File(path, "w", locking=False), or with a one-line warning and the lock where this
     h5py (< 3.5) or HDF5 (1.12.0, < 1.10.7) cannot open a file without it."""
     try:
@@ -44,7 +44,7 @@ def _unlocked(h5py, path: Path, comm: MPI.Comm, **kw) -> h5py.File:
     except (TypeError, ValueError) as exc:
         if "lock" not in str(exc):
             raise
-        if comm.rank == 0:
+        if rank == 0:
             import sys
 
             print(f"pfdem: warning: this h5py {h5py.version.version} / HDF5 {h5py.version.hdf5_version} locks "
