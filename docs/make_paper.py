@@ -40,6 +40,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from pfdem.plot import cohesive_frame, draw_crack_map, draw_zone_map, frame_times, save  # noqa: E402
+from pfdem.scene.toml import value as toml_value  # noqa: E402
 
 here = Path(__file__).resolve().parent
 figures = here / "figures" / "paper"
@@ -245,10 +246,6 @@ def granite_figures(sweep: Path):
                     "zones.circumferential_cracks")
             print(row["interfaces.grain_boundary.tensile_strength"], row["cases"],
                   *(f"{k.split('.')[-1]}={figure(row, k + '.mean'):.4g}+-{figure(row, k + '.std'):.2g}" for k in keys))
-
-
-def toml_value(value) -> str:
-    return f'"{value}"' if isinstance(value, str) else repr(value)
 
 
 def run_readings(work: Path) -> dict:

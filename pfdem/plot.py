@@ -298,19 +298,19 @@ def sweep_groups(out: Path, meta: dict, rows: list[dict]) -> tuple[str, dict]:
             return None
 
     varied = [k for k in meta["overridden"] if k != "seed" and len({r.get(k) for r in rows}) > 1]
+    # Each varied key's value per case, read once: a number where it is one (1 and 1.0 alike).
+    resolved = {}
     for key in varied:
-        values = [number(value(r, key)) for r in rows]
-        if None in values:
+        raw = [value(r, key) for r in rows]
+        resolved[key] = [number(x) if number(x) is not None else str(x) for x in raw]
+    for key in varied:
+        if not all(isinstance(x, float) for x in resolved[key]):
             continue
         groups = {}
-        for x, r in zip(values, rows):
-            groups.setdefault(x, []).append(r)
-        def same(other, group):  # one value of the other key in the group (1 and 1.0 alike)
-            return len({number(value(r, other)) if number(value(r, other)) is not None else str(value(r, other))
-                        for r in group}) == 1
-
-        if all(same(other, group) for other in varied for group in groups.values()):
-            return key, {x: groups[x] for x in sorted(groups)}
+        for i, x in enumerate(resolved[key]):
+            groups.setdefault(x, []).append(i)
+        if all(len({resolved[other][i] for i in members}) == 1 for other in varied for members in groups.values()):
+            return key, {x: [rows[i] for i in groups[x]] for x in sorted(groups)}
     return "case", {r["case"]: [r] for r in rows}
 
 

@@ -66,7 +66,7 @@ class StableStep:
             return int(math.ceil(scene.t_end / (scene.solver.cfl * 2.0 / omega)))
 
         bulk = math.sqrt(comm.allreduce(model.stiffness_bound(None, edges=False), op=MPI.MAX))
-        edges = math.sqrt(comm.allreduce(model.stiffness_bound(None), op=MPI.MAX))
+        edges = self.bound_omega(False)
         if edges > 2.0 * bulk:
             k = comm.allreduce(float(model.edges.stiffness.max(initial=0.0)), op=MPI.MAX)
             raised = model.edges.raised_count(comm)
