@@ -226,7 +226,7 @@ def cmd_run(args: argparse.Namespace, petsc_args: list[str]) -> int:
     if sim.raised_edges:
         say(f"  {sim.raised_edges} cohesive edges use a penalty raised to K = t0^2 / G_min so that softening "
             "is possible")
-    monitors = run_monitors(out, sim, say, mesh_figures(mesh, sim.model.intrinsic) if comm.rank == 0 else None, t0)
+    monitors = run_monitors(out, sim, say, mesh_figures(mesh, sim.model.corners) if comm.rank == 0 else None, t0)
     timing = sim.run(monitors)
     summary = monitors[-1].written
     if comm.rank != 0:

@@ -71,9 +71,9 @@ def test_the_lists_grown_step_by_step_are_the_lists_the_masks_give(tmp_path, mes
         a, m = state.sim.active, state.sim.model
         if not a.on:
             return
-        keep = a.active if m.intrinsic else a.live
+        keep = a.active if m.corners else a.live
         assert np.array_equal(m.computed.cells, select(m.bulk_cells, keep))
-        if m.intrinsic:
+        if m.corners:
             assert np.array_equal(m.computed.edges, select(m.edges.in_kernel, a.edge_on))
         test, nlive = waiting_cells(a.tested, a.live, a.is_ghost)
         assert np.array_equal(np.sort(a.test), test) and nlive == a.nlive

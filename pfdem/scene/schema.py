@@ -121,7 +121,8 @@ class CohesiveParameters:
 
 @dataclass
 class Interfaces:
-    model: str = key("intrinsic", one_of("intrinsic", "none"), "cohesive model")
+    model: str = key("intrinsic", one_of("intrinsic", "extrinsic", "none"),
+                     "cohesive model: penalty edges from t = 0, edges cut where the material fails, or none")
     stiffness_factor: float = key(20.0, positive(), "penalty K = stiffness_factor*E/h")
     stiffness: float | None = key(None, positive(),
                                   "Pa, Abaqus' E_nn = E_ss: penalty K = stiffness / constitutive_thickness "

@@ -154,8 +154,8 @@ class ActiveSet:
         self.skipped_cell_steps = 0  # cell passes not computed (owned cells), for summary.json
         if not self.on:
             return
-        self.intrinsic = m.intrinsic
-        if m.intrinsic:
+        self.intrinsic = m.corners
+        if m.corners:
             coh = m.edges
             cells_edges = np.concatenate([coh.cells[:, 0], coh.cells[:, 1]])
             edge_ids = np.concatenate([np.arange(coh.count), np.arange(coh.count)])

@@ -39,7 +39,7 @@ class BoreholeWall:
         second = np.where(ccw, kb, ka)
         wall = np.stack([nodes.cell_nodes[cells, first], nodes.cell_nodes[cells, second]], axis=1)
         counted = part.owned[cells]
-        loads = counted if nodes.intrinsic else np.ones(len(cells), bool)
+        loads = counted if nodes.corners else np.ones(len(cells), bool)
         self.X = nodes.X
         self.cell_nodes = nodes.cell_nodes
         self.nodes = wall[loads]

@@ -51,7 +51,7 @@ class ComputeSet:
         """Grow the lists by these cells (ghosts left out) and these edges (made to act since; their
         mask already says so; released ones left out), merged in in their orders."""
         self.cells, self._cells_rank = merged(self.cells, self._cells_rank, cells, self.nodes.cell_rank)
-        if self.nodes.intrinsic and len(edges):
+        if self.nodes.corners and len(edges):
             self.edges, self._edges_rank = merged(self.edges, self._edges_rank, edges, self.coh.kernel_rank)
         self._moving = None
 
@@ -74,7 +74,7 @@ class ComputeSet:
             n = self.nodes
             if self.all_cells:
                 self._moving = n.advanced
-            elif n.intrinsic:
+            elif n.corners:
                 self._moving = corner_nodes(self.cells)
             else:
                 nodes = np.unique(n.cell_nodes[self.cells])

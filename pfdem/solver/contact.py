@@ -82,8 +82,8 @@ def sorted_member(table: np.ndarray, values: np.ndarray) -> np.ndarray:
 
 
 def contact_applies(scene: Scene) -> bool:
-    """Contact needs fragments: the penalty model on an intrinsic cohesive mesh."""
-    return scene.contact.model == "penalty" and scene.interfaces.model == "intrinsic"
+    """Contact needs fragments: the penalty model on a mesh with cohesive edges."""
+    return scene.contact.model == "penalty" and scene.interfaces.model in ("intrinsic", "extrinsic")
 
 
 def ghost_layers(scene: Scene) -> int:

@@ -25,6 +25,7 @@ from pfdem.laws import cohesive as law
 from pfdem.mesh.topology import GRAIN_BOUNDARY, INTRAGRANULAR
 from pfdem.microstructure.specimen import specimen_radius
 from pfdem.solver.kernels import cohesive as kernels
+from pfdem.solver.kernels import extrinsic as xkernels
 from pfdem.solver.kernels.arrays import select
 
 if TYPE_CHECKING:
@@ -119,9 +120,14 @@ class CohesiveEdges:
         #: Edges still in the cohesive kernel, in storage order (their first cell's); released
         #: edges (see release) leave it.
         self.in_kernel = np.arange(self.count, dtype=np.int64)
+        #: Extrinsic edges (``interfaces.model = "extrinsic"``): welded (the continuum) until cut.
+        self.extrinsic = scene.interfaces.model == "extrinsic"
+        self.welded = np.full(self.count, self.extrinsic)
+        if self.extrinsic:
+            self._extrinsic_state(scene, part, youngs_modulus[ca], youngs_modulus[cb])
         #: Each edge's position in that order while it is in the kernel, -1 once released.
-        self.kernel_rank = np.empty(self.count, np.int32)
-        self.kernel_rank[self.in_kernel] = np.arange(self.count)
+        self.kernel_rank = np.full(self.count, -1, np.int32)
+        self.kernel_rank[self.in_kernel] = np.arange(len(self.in_kernel))
         self.failure_time = np.full(self.count, np.nan)  # s, when the edge became fully damaged
         self.n_full = self.n_open = 0
 
@@ -156,6 +162,49 @@ class CohesiveEdges:
             tan_phi = math.tan(math.radians(p.friction_angle)) if it.criterion == "mohr-coulomb" else 0.0
             self.law_table[row] = p.tensile_strength, p.shear_strength, p.mode_I_energy, p.mode_II_energy, tan_phi
 
+    def _extrinsic_state(self, scene: Scene, part: Partition, e_a: np.ndarray, e_b: np.ndarray) -> None:
+        """The extrinsic law's per-edge parameters and state (:mod:`pfdem.laws.extrinsic`): none in
+        the kernel yet; beta = t_s0 / t_n0 of the kind; the compression penalty of the faces,
+        K_c = contact.stiffness_factor E / L (a shallow overlap along the edge as contact sees it,
+        a spring of about stiffness_factor E; none without contact); sigma_c, d_c and t0 set at
+        insertion; d_max per point."""
+        from pfdem.solver.contact import contact_applies
+
+        self.in_kernel = np.zeros(0, np.int64)
+        self.intact = np.arange(self.count, dtype=np.int64)  # welded edges, in storage order
+        strengths = self.law_table[self.law]
+        self.beta = strengths[:, 1] / strengths[:, 0]
+        factor = scene.contact.stiffness_factor if contact_applies(scene) else 0.0
+        self.kc = factor * np.minimum(e_a, e_b) / np.maximum(self.length, 1e-300)
+        self.stiffness = np.stack([self.kc, np.zeros(self.count)], axis=1)  # the springs the step bound sees
+        self.raised[:] = False
+        self.strength = np.zeros((self.count, 2))  # (sigma_c, d_c)
+        self.t0 = np.zeros((self.count, 2))
+        self.dmax = np.zeros(2 * self.count)
+        self.inserted_time = np.full(self.count, np.nan)
+        self._found = np.empty(self.count, np.int64)
+        self._traction = np.empty((self.count, 4))
+
+    def check_insertion(self, u: np.ndarray, stress: np.ndarray, corotational: bool, t: float) -> np.ndarray:
+        """Cut the welded edges whose recovered traction reaches the strength
+        (:func:`pfdem.solver.kernels.extrinsic.initiation`, from the cells' first Piola ``stress``)
+        and start their law at that traction; returns them (they enter the kernel)."""
+        n = xkernels.initiation(u, self.intact, self.cells, self.node_a, self.node_b, self.normal, self.tangent,
+                                self.length, corotational, stress, self.law, self.law_table, self._found,
+                                self._traction)
+        if not n:
+            return self._found[:0]
+        new, traction = self._found[:n].copy(), self._traction[:n]
+        xkernels.insertion_states(new, traction, self.law, self.law_table, self.beta, self.t0, self.strength)
+        mode = traction[:, 3].astype(np.int8)
+        self.init_mode[2 * new] = self.init_mode[2 * new + 1] = mode
+        self.inserted_time[new] = t
+        self.welded[new] = False
+        self.intact = select(self.intact, self.welded)
+        self.in_kernel = np.union1d(self.in_kernel, new)
+        self.kernel_rank[self.in_kernel] = np.arange(len(self.in_kernel))
+        return new
+
     # Per-point views of the per-edge parameters (2 points per edge), for the numpy energies.
     @property
     def kn(self) -> np.ndarray:
@@ -174,6 +223,13 @@ class CohesiveEdges:
         """The edge pass over ``edges`` (of those in the kernel): damage and per-point forces at u
         (:func:`pfdem.solver.kernels.cohesive.cohesive_forces`). Returns the energy dissipated on
         owned edges, how many edges became fully damaged and how many are fully damaged and open."""
+        if self.extrinsic:
+            out = xkernels.extrinsic_forces(u, edges, self.node_a, self.node_b, self.normal, self.tangent,
+                                            self.length, corotational, self.kc, self.beta, self.strength, self.t0,
+                                            self.dmax, self.damage, self.dn, self.ds, self.owned, self.point_force,
+                                            self.couple, self.events, self.reach)
+            self.n_full, self.n_open = out[1], out[2]
+            return out
         out = kernels.cohesive_forces(u, edges, self.node_a, self.node_b, self.normal, self.tangent, self.length,
                                       corotational, self.stiffness, self.law, self.law_table, self.damage, self.dn,
                                       self.ds, self.owned, self.init_mode, self.point_force, self.couple, self.events,
@@ -209,6 +265,13 @@ class CohesiveEdges:
         kernel, open or closed, and transmit nothing from now on. Returns the energy the owned ones
         still held (a closed edge's compression), which the deletion dissipates; their state is
         zeroed, so that the energy held counts them no more."""
+        if self.extrinsic:
+            lost = float(xkernels.extrinsic_energy(edges, self.dn, self.ds, self.dmax, self.strength, self.beta,
+                                                   self.kc, self.length, self.owned))
+            self._leave(edges)
+            points = np.stack([2 * edges, 2 * edges + 1], axis=1).ravel()
+            self.dn[points] = self.ds[points] = 0.0
+            return lost
         points = np.stack([2 * edges, 2 * edges + 1], axis=1).ravel()
         mine = np.repeat(self.owned[edges], 2)
         kn, ks = np.repeat(self.stiffness[edges, 0], 2), np.repeat(self.stiffness[edges, 1], 2)
@@ -250,6 +313,9 @@ class CohesiveEdges:
         """Elastic energy held by the owned edges' springs, sum w (t_n d_n + t_s d_s)/2, J/m."""
         if not self.count:
             return 0.0
+        if self.extrinsic:
+            return float(xkernels.extrinsic_energy(self.in_kernel, self.dn, self.ds, self.dmax, self.strength,
+                                                   self.beta, self.kc, self.length, self.owned))
         return float(kernels.cohesive_energy(self.dn, self.ds, self.damage, self.stiffness, self.length, self.owned,
                                              self.slip, self.friction))
 

@@ -59,7 +59,7 @@ class GhostExchange:
         if not self.active:
             return
         dm = model.part.dm
-        if model.intrinsic:
+        if model.corners:
             (start, end), per_point = dm.getHeightStratum(0), 6
         else:
             (start, end), per_point = dm.getDepthStratum(0), 2

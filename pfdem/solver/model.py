@@ -4,10 +4,11 @@ The bulk is the co-rotational CST (``solver.kinematics = "corotational"``, the d
 exact under rigid rotation of any size, with the cohesive edges measured in their
 current frame) or the small-strain CST with reference-frame cohesive edges.
 
-Layout (``interfaces.model = "intrinsic"``): every triangle has its own three nodes
-(node ``3c + k`` is vertex k of local cell c), the dofs live on the DMPlex cells
+Layout (``interfaces.model = "intrinsic"`` or ``"extrinsic"``): every triangle has its own
+three nodes (node ``3c + k`` is vertex k of local cell c), the dofs live on the DMPlex cells
 (6 per cell) and the cohesive edges (:class:`~pfdem.solver.edges.CohesiveEdges`) tie the
-nodes of neighbouring cells. With ``model = "none"`` the nodes are the DMPlex vertices
+nodes of neighbouring cells. Extrinsic edges are welded until cut: the corners of a vertex
+connected through welded edges move as one node (:mod:`pfdem.solver.groups`). With ``model = "none"`` the nodes are the DMPlex vertices
 (2 dofs each), shared by the cells: a continuous elastic mesh with no cohesive edges.
 
 Each rank advances the nodes of its owned cells (intrinsic) or its owned vertices
@@ -40,7 +41,8 @@ from pfdem.laws.elasticity import (
 from pfdem.solver.borehole import BoreholeWall
 from pfdem.solver.computed import ComputeSet
 from pfdem.solver.edges import CohesiveEdges
-from pfdem.solver.kernels import bulk, integrate
+from pfdem.solver.groups import VertexGroups
+from pfdem.solver.kernels import bulk, extrinsic, integrate
 from pfdem.solver.nodes import Nodes
 
 if TYPE_CHECKING:
@@ -71,19 +73,29 @@ class Model:
         self.scene, self.part = scene, part
         #: Seconds spent in the force kernels (the speed benchmark's split of a step).
         self.clock = {"bulk": 0.0, "cohesive": 0.0}
-        self.intrinsic = scene.interfaces.model == "intrinsic"
+        #: A node per cell corner: the mesh has cohesive edges (intrinsic or extrinsic).
+        self.corners = scene.interfaces.model != "none"
+        #: Extrinsic edges: the corners of a vertex are one node until an edge there is cut.
+        self.extrinsic = scene.interfaces.model == "extrinsic"
         self.corotational = scene.solver.kinematics == "corotational"
         self.owned_cells = np.flatnonzero(part.owned)
         self.E, self.nu, self.rho = cell_materials(scene, part)
         self.lam, self.mu = lame(self.E, self.nu)
         self.area, self.grad = cst_gradients(part.cell_xy)
-        self.nodes = nodes = Nodes(part, self.intrinsic, self.rho, self.area)
+        self.nodes = nodes = Nodes(part, self.corners, self.rho, self.area)
         # The node layout's arrays, as the passes and the other components read them.
         self.cell_nodes, self.X, self.mass, self.nnodes = nodes.cell_nodes, nodes.X, nodes.mass, nodes.count
         self.bulk_cells, self.advanced, self.is_advanced = nodes.bulk_cells, nodes.advanced, nodes.is_advanced
-        self.edges = CohesiveEdges(scene, part, nodes, self.E, self.intrinsic)
+        self.edges = CohesiveEdges(scene, part, nodes, self.E, self.corners)
         self.wall = BoreholeWall(part, nodes)
         self.computed = ComputeSet(nodes, self.edges)
+        self.groups = VertexGroups(part, nodes, self.edges, np.repeat(self.rho * self.area / 3, 3)) if (
+            self.extrinsic) else None
+        #: Every local cell's first Piola stress (the extrinsic initiation check reads ghosts' too).
+        self._stress = np.zeros((len(part.cell_id), 4)) if self.extrinsic else None
+        self._local_cells = np.arange(len(part.cell_id))
+        #: The time of the force evaluation (the extrinsic edges' insertion time).
+        self.time = 0.0
 
     # ------------------------------------------------------------------ passes
     def internal_forces(self, u: np.ndarray, f: np.ndarray) -> tuple[float, int, int]:
@@ -94,7 +106,7 @@ class Model:
         fully damaged and open."""
         t0 = time.perf_counter()
         cells = self.computed.cells
-        if not self.intrinsic:
+        if not self.corners:
             f.fill(0.0)
             bulk.bulk_forces(u, self.cell_nodes, cells, self.grad, self.area, self.lam, self.mu, self.corotational, f)
             self.clock["bulk"] += time.perf_counter() - t0
@@ -111,9 +123,21 @@ class Model:
         """The cohesive edge pass alone (intrinsic mesh): damage and per-point forces at u; returns
         what :meth:`internal_forces` returns."""
         t0 = time.perf_counter()
+        if self.extrinsic:
+            self.insert_failing(u)
         out = self.edges.forces(u, self.computed.edges, self.corotational)
         self.clock["cohesive"] += time.perf_counter() - t0
         return out
+
+    def insert_failing(self, u: np.ndarray) -> np.ndarray:
+        """Extrinsic edges: cut the welded edges whose traction, recovered from their two cells'
+        stresses at u, reaches the strength; regroup the nodes at their vertices. Returns them."""
+        extrinsic.cell_stresses(u, self._local_cells, self.grad, self.lam, self.mu, self.corotational, self._stress)
+        new = self.edges.check_insertion(u, self._stress, self.corotational, self.time)
+        if len(new):
+            self.groups.cut(new)
+            self.computed.edges_left()
+        return new
 
     def step_cells(self, u: np.ndarray, v_half: np.ndarray, v_now: np.ndarray, inv_mass: np.ndarray,
                    has_extra: np.ndarray, extra: np.ndarray, dt: float, write_v: bool, drift: bool) -> None:
@@ -146,7 +170,7 @@ class Model:
         springs at their current damage, applied to the velocities (beta = 2 xi / omega_max)."""
         fd = np.zeros_like(f)
         bulk.bulk_forces(v, self.cell_nodes, self.bulk_cells, self.grad, self.area, self.lam, self.mu, False, fd)
-        if self.edges.count:
+        if self.edges.count and not self.extrinsic:  # the extrinsic law has no elastic branch to damp
             self.edges.viscous_forces(v, fd, self._scatter)
         f += beta * fd
 
@@ -180,7 +204,7 @@ class Model:
     def node_places(self, nodes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Reference positions of the nodes and the centroids of their cells (for a vertex node
         of the continuous mesh, the node itself)."""
-        if not self.intrinsic:
+        if not self.corners:
             return self.X[nodes], self.X[nodes]
         return self.X[nodes], self.part.cell_xy[nodes // 3].mean(1)
 
@@ -201,4 +225,8 @@ class Model:
         adv = self.advanced
         if len(adv) == 0:
             return 0.0
+        if self.extrinsic:
+            # Welded corners are one node: its row is at most the sum of theirs, over its mass.
+            self.groups.accelerations(rows)
+            return float(np.max(rows[adv]))
         return float(np.max(rows[adv] / self.mass[adv, None]))

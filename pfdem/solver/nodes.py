@@ -1,7 +1,7 @@
 """The nodes of one rank: where they are, which cells they belong to, who advances them.
 
-Intrinsic cohesive edges (``interfaces.model = "intrinsic"``): every triangle has its own
-three nodes, node ``3c + k`` at vertex k of local cell c, and a rank advances the nodes of
+Cohesive edges (``interfaces.model = "intrinsic"`` or ``"extrinsic"``): every triangle has its
+own three nodes, node ``3c + k`` at vertex k of local cell c, and a rank advances the nodes of
 its owned cells. A continuous mesh (``"none"``): the nodes are the mesh's vertices, shared by
 their cells, and a rank advances its owned vertices; its cells are computed in serial order,
 so that each vertex sums its cells' forces in the same order on any number of ranks.
@@ -21,13 +21,15 @@ if TYPE_CHECKING:
 class Nodes:
     """The node layout of one rank (module docstring)."""
 
-    def __init__(self, part: Partition, intrinsic: bool, density: np.ndarray, area: np.ndarray):
-        """``density`` and ``area``: of every local cell."""
-        self.intrinsic = intrinsic
+    def __init__(self, part: Partition, corners: bool, density: np.ndarray, area: np.ndarray):
+        """``corners``: a node per cell corner (cohesive edges), else per vertex; ``density`` and
+        ``area``: of every local cell."""
+        #: Whether the nodes are the cells' corners (a mesh with cohesive edges).
+        self.corners = corners
         self.cell_vertices = part.cell_vertices
         ncell = len(part.cell_id)
         owned_cells = np.flatnonzero(part.owned)
-        if intrinsic:
+        if corners:
             self.cell_nodes = np.arange(3 * ncell).reshape(ncell, 3)
             self.X = part.cell_xy.reshape(-1, 2).copy()
             #: The cells whose forces this rank computes, in the order it computes them.

@@ -80,9 +80,13 @@ class Simulation:
         self.f_int = np.zeros((self.model.nnodes, 2))
         self.f_extra = np.zeros((self.model.nnodes, 2))  # contact and wall forces (Simulation.forces)
         # A body force moves every node at once: no cell is at rest to skip.
-        self.active = ActiveSet(self.model, part, scene.solver.active_set and body_acceleration is None)
+        # (Extrinsic edges: a group's corners may sit on cells at rest and on moving ones alike.)
+        self.active = ActiveSet(self.model, part, scene.solver.active_set and body_acceleration is None
+                                and not self.model.extrinsic)
         self.active.sources(self.model.wall.loaded_cells())
         self.exchange = GhostExchange(self.model, comm)
+        if self.model.groups is not None:
+            self.model.groups.exchange = self.exchange
         self.load = make_load(scene.explosive, scene.base_dir)
         self.initial_velocity = initial_velocity
         self.body_force = None
@@ -120,6 +124,7 @@ class Simulation:
         bulk and cohesive force, f = f_cells + f_extra, in both ways: the fused pass is the same
         to the last bit as this one followed by :func:`kick` and :func:`drift`."""
         m, contact, clock = self.model, self.contact, self.clock
+        m.time = t
         extra = self.f_extra
         self.active.count_skipped()
         if fused:
@@ -234,20 +239,28 @@ class Simulation:
         adv = m.advanced
         inv_mass = np.zeros(m.nnodes)
         inv_mass[adv] = 1.0 / m.mass[adv]
+        groups = m.groups  # extrinsic edges: the kick takes each node's group acceleration
+        if groups is not None:
+            inv_mass[adv] = 1.0
         ratio = 1.0
         v0 = np.zeros_like(u)
         if self.initial_velocity is not None:
             v0[adv] = self.initial_velocity(*m.node_places(adv))
+            if groups is not None:  # a group moves as one: its momentum's velocity
+                v0 *= m.mass[:, None]
+                groups.accelerations(v0)
             self.active.sources(np.flatnonzero((v0[m.cell_nodes] != 0).any((1, 2))))
         if self.contact.on:  # several bodies: contact from the first step
             self.update_contact(u)
         f, wall, p, _ = self.forces(u, 0.0, ratio)
+        if groups is not None:
+            groups.accelerations(f)
         acc = f * inv_mass[:, None]
         v_half = v0 + 0.5 * dt * acc
         del acc
         # The fused cell pass (intrinsic mesh, no damping, no body force): bulk, kick and the next
         # drift in one pass over the cells; the contact and wall forces reach it through f_extra.
-        fused = self.fuse_cell_pass and m.intrinsic and self.beta == 0 and self.body_force is None
+        fused = self.fuse_cell_pass and m.corners and not m.extrinsic and self.beta == 0 and self.body_force is None
         if fused:
             self.f_int = f = None  # not formed (memory)
             has_extra = np.zeros(len(m.cell_nodes), bool)
@@ -264,7 +277,7 @@ class Simulation:
         asked = [mon for mon in others if mon.schedule is None and mon.asked_every_step]
         upcoming = min((mon.schedule.threshold(dt) for mon in timed), default=math.inf)
         # On a continuous mesh an owned cell may have a ghost vertex, whose v the kick does not form.
-        ghost_velocities = not m.intrinsic
+        ghost_velocities = not m.corners
         start = StepState(self, 0.0, 0, dt, False, u, v0, w_ext, 0.0, ratio, p, nsteps)
         for mon in monitors:
             mon.start(start)
@@ -342,6 +355,8 @@ class Simulation:
                 m.step_cells(u, v_half, v_now, inv_mass, has_extra, self.f_extra, dt, need_v, drifted)
                 t1 = time.perf_counter()
             else:
+                if groups is not None:
+                    groups.accelerations(f)
                 kick(m.computed.moving, f, inv_mass, v_half, v_now, dt)
                 if ghost_velocities and (check or any(mon.reads_fields for mon in due)):
                     self.exchange.refresh(v_now)  # the monitors read v on the owned cells' ghost vertices

@@ -2,7 +2,7 @@
 
 A coarse paper ring for 2 us breaking under each option (friction on closed cracks, the
 Mohr-Coulomb criterion, deletion at full damage, Abaqus' penalty with brittle edges, the
-fractions read by area, edges broken beyond a short reach): the gauges and every field of
+fractions read by area, edges broken beyond a short reach, extrinsic edges): the gauges and every field of
 every frame equal the serial run's in serial order, the energy totals to round-off
 (pfdem.output.compare --other-ranks).
 """
@@ -32,6 +32,9 @@ OPTIONS = {
     "by-area": ["microstructure.fractions_by='area'"],
     # edges broken outright as their faces part by 2 um (0.2 % of a 1 mm edge)
     "reach": ["interfaces.separation_limit=0.002"],
+    # edges cut where the traction reaches the strength: nodes split across the partition's boundary
+    "extrinsic": ["interfaces.model='extrinsic'"],
+    "extrinsic-delete": ["interfaces.model='extrinsic'", "interfaces.on_failure='delete'", "contact.friction=0.3"],
 }
 
 
