@@ -1,5 +1,5 @@
-"""Any rank count gives the serial run: a fracture scene with contact and friction on 1, 3 and
-4 ranks (oversubscribed on this 2-core machine), with gauges, energies, every field of every
+"""Any rank count gives the serial run: a fracture scene with contact and friction (intrinsic
+edges, and extrinsic ones cut as they fail) on 1, 3 and 4 ranks (oversubscribed on this 2-core machine), with gauges, energies, every field of every
 frame and the summary's figures equal to the serial run's (pfdem.output.compare with
 ``other_ranks``: serial order, totals to round-off). The 2-rank case runs in tests/mpi."""
 
@@ -13,22 +13,36 @@ SCENE = ["paper-baseline", "--set", "t_end=6e-6", "--set", "geometry.h_outer=1.2
          "-q"]
 
 
+#: Each cohesive model's scene: the extrinsic ring breaks everywhere within 3 us.
+SCENES = {"intrinsic": SCENE, "extrinsic": [*SCENE[:2], "t_end=3e-6", *SCENE[3:], "--set",
+                                            "interfaces.model='extrinsic'"]}
+
+
 @pytest.fixture(scope="module")
 def serial(tmp_path_factory):
-    out = tmp_path_factory.mktemp("serial") / "out"
-    r = run_pfdem("run", *SCENE[:1], "-o", str(out), *SCENE[1:])
-    assert r.returncode == 0, r.stderr
-    return out
+    runs = {}
+
+    def of(model):
+        if model not in runs:
+            out = tmp_path_factory.mktemp(f"serial-{model}") / "out"
+            scene = SCENES[model]
+            r = run_pfdem("run", *scene[:1], "-o", str(out), *scene[1:])
+            assert r.returncode == 0, r.stderr
+            runs[model] = out
+        return runs[model]
+    return of
 
 
+@pytest.mark.parametrize("model", list(SCENES))
 @pytest.mark.parametrize("ranks", [3, 4])
-def test_a_fracture_run_with_contact_on_any_rank_count_equals_the_serial_run(serial, tmp_path, ranks):
+def test_a_fracture_run_with_contact_on_any_rank_count_equals_the_serial_run(serial, tmp_path, ranks, model):
     import json
 
     out = tmp_path / "out"
-    r = run_pfdem("run", *SCENE[:1], "-o", str(out), *SCENE[1:], ranks=ranks)
+    scene = SCENES[model]
+    r = run_pfdem("run", *scene[:1], "-o", str(out), *scene[1:], ranks=ranks)
     assert r.returncode == 0, r.stderr
     summary = json.loads((out / "summary.json").read_text())
     assert summary["ranks"] == ranks and sum(summary["fracture"]["broken"].values()) > 100
     assert summary["contact"]["pair_evaluations"] > 0
-    assert differences(serial, out, other_ranks=True) == []
+    assert differences(serial(model), out, other_ranks=True) == []
