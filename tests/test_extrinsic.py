@@ -94,7 +94,7 @@ def test_equal_energies_are_dissipated_whatever_the_mix():
         # Work of the tractions along a curved opening path to failure, by the trapezoidal rule.
         path = np.linspace(0.0, 1.0, 20001) ** 2
         dn, ds = 1.2 * dc * path, 0.8 * dc * np.sin(3 * path) / beta
-        dmax, work, trac = 0.0, 0.0, None
+        dmax, work, trac, last = 0.0, 0.0, None, (0.0, 0.0)
         for a, b in zip(dn, ds):
             t = law.tractions(a, b, dmax, sc, dc, beta, 0.0, max(tn, 0.0), ts)
             if trac is not None:

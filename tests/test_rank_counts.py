@@ -1,5 +1,6 @@
 """Any rank count gives the serial run: a fracture scene with contact and friction (intrinsic
-edges, and extrinsic ones cut as they fail) on 1, 3 and 4 ranks (oversubscribed on this 2-core machine), with gauges, energies, every field of every
+edges, and extrinsic ones cut as they fail) on 1, 3 and 4 ranks (oversubscribed on this 2-core
+machine), with gauges, energies, every field of every
 frame and the summary's figures equal to the serial run's (pfdem.output.compare with
 ``other_ranks``: serial order, totals to round-off). The 2-rank case runs in tests/mpi."""
 

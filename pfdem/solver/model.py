@@ -8,8 +8,9 @@ Layout (``interfaces.model = "intrinsic"`` or ``"extrinsic"``): every triangle h
 three nodes (node ``3c + k`` is vertex k of local cell c), the dofs live on the DMPlex cells
 (6 per cell) and the cohesive edges (:class:`~pfdem.solver.edges.CohesiveEdges`) tie the
 nodes of neighbouring cells. Extrinsic edges are welded until cut: the corners of a vertex
-connected through welded edges move as one node (:mod:`pfdem.solver.groups`). With ``model = "none"`` the nodes are the DMPlex vertices
-(2 dofs each), shared by the cells: a continuous elastic mesh with no cohesive edges.
+connected through welded edges move as one node (:mod:`pfdem.solver.groups`). With
+``model = "none"`` the nodes are the DMPlex vertices (2 dofs each), shared by the cells: a
+continuous elastic mesh with no cohesive edges.
 
 Each rank advances the nodes of its owned cells (intrinsic) or its owned vertices
 (none); ghost nodes are received every step over a star forest of node values
