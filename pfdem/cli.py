@@ -79,7 +79,8 @@ def parser() -> argparse.ArgumentParser:
         "--families": ("ring,penalty,fracture", "comma-separated: ring, penalty, fracture"),
         "--sizes": ("1e-3,0.5e-3,0.25e-3,0.125e-3", "m, the ring's mesh sizes"),
         "--factors": ("1,3,10,20,30,100,300,1000", "the penalty family's stiffness factors"),
-        "--seeds": ("1,2,3,4,5", "the fracture family's microstructure seeds")})
+        "--seeds": ("1,2,3,4,5", "the fracture family's microstructure seeds"),
+        "--models": ("intrinsic,extrinsic", "the fracture family's cohesive models")})
     bench_command("stability", "stress test: cfl, penalty stiffness, pressure, bad triangles, long runs", {
         "--families": ("cfl,stiffness,pressure,mesh,long", "comma-separated: cfl, stiffness, pressure, mesh, long"),
         "--long-end": ("1e-3", "s, the length of the long run")})
@@ -293,8 +294,9 @@ def cmd_bench(args: argparse.Namespace, petsc_args: list[str]) -> int:
         from pfdem.bench import accuracy
 
         families = choices("families", args.families, ("ring", "penalty", "fracture"))
+        models = choices("models", args.models, ("intrinsic", "extrinsic"))
         accuracy.run(Path(args.output), families, number_list("sizes", args.sizes),
-                     number_list("factors", args.factors), number_list("seeds", args.seeds, int), say)
+                     number_list("factors", args.factors), number_list("seeds", args.seeds, int), say, models)
         say(f"  wrote {Path(args.output) / 'work_precision.csv'}")
     elif args.benchmark == "stability":
         from pfdem.bench import stability

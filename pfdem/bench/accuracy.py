@@ -1,6 +1,7 @@
 """Work against precision: run time against error, for the choices a user makes.
 
     ./run pfdem bench accuracy -o OUT [--families ring,penalty,fracture] [--sizes ...] [--factors ...] [--seeds ...]
+                                      [--models intrinsic,extrinsic]
 
 Families (each case is one ``pfdem run``, run one at a time so that the times are honest):
 
@@ -15,15 +16,19 @@ Families (each case is one ``pfdem run``, run one at a time so that the times ar
 ``penalty``
     The same ring with intrinsic cohesive edges on every interior edge that never break
     (strengths and energies of 1e10), at h = 0.5 mm, for ``interfaces.stiffness_factor`` =
-    1 ... 1000: the error the penalty's compliance adds, against the smaller stable step it costs.
+    1 ... 1000: the error the penalty's compliance adds, against the smaller stable step it costs;
+    and beside them the same ring with extrinsic edges (``interfaces.model = "extrinsic"``, family
+    ``extrinsic``), which are the continuum until they fail.
 ``fracture``
-    Fracture observables (total crack length, intergranular fraction, crushed radius) of
-    ``granite-realistic`` at 0.15 GPa at three mesh sizes and several seeds: how much of a
-    difference between two runs is mesh and how much is microstructure. (The paper baseline
-    breaks every edge whatever the mesh, so its observables say nothing here.)
+    Fracture observables (total crack length, intergranular fraction, crushed radius and the
+    mesh-objective grain-boundary preference and intergranular share outside the crushed zone)
+    of ``granite-realistic`` at 0.15 GPa at h = 1, 0.5 and 0.25 mm at the borehole and several
+    seeds, with intrinsic and with extrinsic edges (``--models``): how much of a difference
+    between two runs is mesh and how much is microstructure, for each model. (The paper
+    baseline breaks every edge whatever the mesh, so its observables say nothing here.)
 
 Writes OUT/work_precision.csv (one row per case, gauge and metric: family, case, h_m,
-stiffness_factor, seed, gauge, metric, value, stepping_time_s, steps, cells, dt_s), OUT/orders.csv
+stiffness_factor, seed, gauge, metric, value, stepping_time_s, steps, cells, dt_s, model), OUT/orders.csv
 (the observed order of convergence per gauge and metric), OUT/fracture_spread.csv, and the
 plots ring-convergence.png, work-precision.png, penalty.png and fracture-spread.png.
 """
@@ -53,10 +58,12 @@ GAUGES = (("r3", 3e-3, 0.0), ("r5", 5e-3, 0.0), ("r7", 7e-3, 0.0), ("r5d45", 5e-
 SIZES = (1e-3, 0.5e-3, 0.25e-3, 0.125e-3)
 FACTORS = (1, 3, 10, 20, 30, 100, 300, 1000)  # 20: the default
 SEEDS = (1, 2, 3, 4, 5)
-FRACTURE_MESHES = ((1.0e-3, 2.0e-3), (0.7e-3, 1.4e-3), (0.5e-3, 1.0e-3))  # (h_inner, h_outer), m
-FRACTURE_KEYS = ("total_crack_length_m", "intergranular_fraction", "crushed_radius_m")
+FRACTURE_MESHES = ((1.0e-3, 2.0e-3), (0.5e-3, 1.0e-3), (0.25e-3, 0.5e-3))  # (h_inner, h_outer), m
+FRACTURE_KEYS = ("total_crack_length_m", "intergranular_fraction", "crushed_radius_m", "gb_preference",
+                 "intergranular_fraction_outside_crushed")
+MODELS = ("intrinsic", "extrinsic")
 COLUMNS = ("family", "case", "h_m", "stiffness_factor", "seed", "gauge", "metric", "value",
-           "stepping_time_s", "steps", "cells", "dt_s")
+           "stepping_time_s", "steps", "cells", "dt_s", "model")
 
 
 def pulse_table(path: Path, peak: float = 100e6, duration: float = 2e-6, rows: int = 401) -> Path:
@@ -82,11 +89,12 @@ def ring_settings(h: float, pulse: Path) -> list[str]:
                                    f"output.history_every={HISTORY}", f"gauges=[{gauges}]"]
 
 
-def never_breaking(factor: float) -> list[str]:
-    """Intrinsic edges on every interior edge that cannot reach initiation within the pulse. No
-    edge breaks, so contact is off: its penalty would otherwise enter the stable step from the
-    start (docs/accuracy.md measures that cost separately)."""
-    sets = [f"interfaces.stiffness_factor={factor}", "contact.model='none'"]
+def never_breaking(factor: float | None) -> list[str]:
+    """Intrinsic edges (extrinsic ones if ``factor`` is None) on every interior edge that cannot
+    reach initiation within the pulse. No edge breaks, so contact is off: its penalty would
+    otherwise enter the stable step from the start (docs/accuracy.md measures that cost separately)."""
+    sets = ["interfaces.model='extrinsic'" if factor is None else f"interfaces.stiffness_factor={factor}",
+            "contact.model='none'"]
     for kind in ("intragranular", "grain_boundary"):
         sets += [f"interfaces.{kind}.{k}=1e10" for k in ("tensile_strength", "shear_strength", "mode_I_energy",
                                                          "mode_II_energy")]
@@ -221,27 +229,42 @@ def penalty_family(work: Path, pulse: Path, ref: tuple, factors: Sequence[float]
             rows.append(dict(family="penalty", case=out.name, h_m=h, stiffness_factor=factor, seed="", gauge=gauge,
                              metric=metric, value=value, **cost(s)))
         say(f"  penalty factor {factor:g}: dt {s['dt'] * 1e9:.2f} ns, {s['steps']} steps, {s['stepping_time_s']:.2f} s")
+    out = work / "extrinsic"
+    s = pfdem_run("paper-baseline", out, ring_settings(h, pulse) + never_breaking(None))
+    if sum(s["fracture"]["broken"].values()):
+        raise SystemExit("pfdem bench accuracy: the extrinsic case broke edges; it must stay intact")
+    for gauge, metric, value in gauge_errors(out, ref) + field_errors(out, ref):
+        rows.append(dict(family="extrinsic", case=out.name, h_m=h, stiffness_factor="", seed="", gauge=gauge,
+                         metric=metric, value=value, model="extrinsic", **cost(s)))
+    say(f"  extrinsic: dt {s['dt'] * 1e9:.2f} ns, {s['steps']} steps, {s['stepping_time_s']:.2f} s")
     return rows
 
 
 def fracture_family(work: Path, seeds: Sequence[int], say: Callable[..., None],
-                    meshes: bool = FRACTURE_MESHES) -> list[dict]:
+                    meshes: Sequence[tuple[float, float]] = FRACTURE_MESHES,
+                    models: Sequence[str] = MODELS) -> list[dict]:
     rows = []
-    for h_in, h_out in meshes:
-        for seed in seeds:
-            out = work / f"fracture-h{h_in * 1e3:g}mm-seed{seed}"
-            s = pfdem_run("granite-realistic", out, ["explosive.initial_pressure=0.15e9", f"seed={seed}",
-                                                     f"geometry.h_inner={h_in}", f"geometry.h_outer={h_out}",
-                                                     "output.every=0", "output.history_every=0.5e-6"])
-            fr = s["fracture"]
-            values = {"total_crack_length_m": sum(fr["crack_length_m"].values()),
-                      "intergranular_fraction": fr["intergranular_fraction"],
-                      "crushed_radius_m": s["zones"]["crushed_radius_m"]}
-            for metric, value in values.items():
-                rows.append(dict(family="fracture", case=out.name, h_m=h_in, stiffness_factor="", seed=seed, gauge="",
-                                 metric=metric, value=value, **cost(s)))
-            say(f"  fracture h = {h_in * 1e3:g} mm, seed {seed}: crack length {values['total_crack_length_m']:.3f} m, "
-                f"intergranular {values['intergranular_fraction']:.3f}, {s['stepping_time_s']:.1f} s")
+    for model in models:
+        for h_in, h_out in meshes:
+            for seed in seeds:
+                out = work / f"fracture-{model}-h{h_in * 1e3:g}mm-seed{seed}"
+                s = pfdem_run("granite-realistic", out, ["explosive.initial_pressure=0.15e9", f"seed={seed}",
+                                                         f"geometry.h_inner={h_in}", f"geometry.h_outer={h_out}",
+                                                         f"interfaces.model='{model}'", "output.every=0",
+                                                         "output.history_every=0.5e-6"])
+                fr = s["fracture"]
+                values = {"total_crack_length_m": sum(fr["crack_length_m"].values()),
+                          "intergranular_fraction": fr["intergranular_fraction"],
+                          "crushed_radius_m": s["zones"]["crushed_radius_m"],
+                          "gb_preference": fr["gb_preference"],
+                          "intergranular_fraction_outside_crushed": fr["intergranular_fraction_outside_crushed"]}
+                for metric, value in values.items():
+                    rows.append(dict(family="fracture", case=out.name, h_m=h_in, stiffness_factor="", seed=seed,
+                                     gauge="", metric=metric, value=value if value is not None else float("nan"),
+                                     model=model, **cost(s)))
+                say(f"  fracture {model} h = {h_in * 1e3:g} mm, seed {seed}: crack length "
+                    f"{values['total_crack_length_m']:.3f} m, intergranular {values['intergranular_fraction']:.3f}, "
+                    f"{s['steps']} steps, {s['stepping_time_s']:.1f} s")
     return rows
 
 
@@ -265,20 +288,23 @@ def fracture_spread(rows: list[dict]) -> list[dict]:
     meshes for each seed (mesh), as standard deviations, and the mean at each mesh."""
     out = []
     frac = [r for r in rows if r["family"] == "fracture"]
-    for metric in FRACTURE_KEYS:
-        table = {}
-        for r in frac:
-            if r["metric"] == metric:
-                table.setdefault(r["h_m"], {})[r["seed"]] = r["value"]
-        if not table:
-            continue
-        hs = sorted(table)
-        seeds = sorted(set.intersection(*(set(v) for v in table.values())))
-        grid = np.array([[table[h][s] for s in seeds] for h in hs])  # (meshes, seeds)
-        out.append({"metric": metric, "seeds": len(seeds), "meshes": len(hs),
-                    "std_over_seeds": float(grid.std(axis=1, ddof=1).mean()) if len(seeds) > 1 else float("nan"),
-                    "std_over_meshes": float(grid.std(axis=0, ddof=1).mean()) if len(hs) > 1 else float("nan"),
-                    **{f"mean_h{h * 1e3:g}mm": float(grid[i].mean()) for i, h in enumerate(hs)}})
+    for model in dict.fromkeys(r.get("model", "intrinsic") for r in frac):
+        for metric in FRACTURE_KEYS:
+            table = {}
+            for r in frac:
+                if r["metric"] == metric and r.get("model", "intrinsic") == model:
+                    table.setdefault(r["h_m"], {})[r["seed"]] = r["value"]
+            if not table:
+                continue
+            hs = sorted(table)
+            seeds = sorted(set.intersection(*(set(v) for v in table.values())))
+            grid = np.array([[table[h][s] for s in seeds] for h in hs])  # (meshes, seeds)
+            with np.errstate(invalid="ignore"):
+                over_seeds = float(np.nanmean(grid.std(axis=1, ddof=1))) if len(seeds) > 1 else float("nan")
+                over_meshes = float(np.nanmean(grid.std(axis=0, ddof=1))) if len(hs) > 1 else float("nan")
+            out.append({"model": model, "metric": metric, "seeds": len(seeds), "meshes": len(hs),
+                        "std_over_seeds": over_seeds, "std_over_meshes": over_meshes,
+                        **{f"mean_h{h * 1e3:g}mm": float(grid[i].mean()) for i, h in enumerate(hs)}})
     return out
 
 
@@ -310,14 +336,16 @@ def plots(out: Path, rows: list[dict], orders: list[dict]) -> list[Path]:
             ax.legend(fontsize=7)
         written.append(save(fig, out / "ring-convergence.png"))
     fig, ax = plt.subplots(figsize=(6.5, 4.8), dpi=110)
-    for family, marker in (("ring", "o-"), ("penalty", "s-")):
+    for family, marker in (("ring", "o-"), ("penalty", "s-"), ("extrinsic", "D")):
         sel = [r for r in rows if r["family"] == family and r["gauge"] == "r5" and r["metric"] == "v_r"]
         if sel:
             ax.loglog([r["stepping_time_s"] for r in sel], [r["value"] for r in sel], marker,
-                      label=("elastic ring, h = 1 ... 0.125 mm" if family == "ring"
-                             else "never-breaking cohesive edges, factor 1 ... 1000"))
+                      label={"ring": "elastic ring, h = 1 ... 0.125 mm",
+                             "penalty": "never-breaking intrinsic edges, factor 1 ... 1000",
+                             "extrinsic": "never-breaking extrinsic edges, h = 0.5 mm"}[family])
             for r in sel:
-                ax.annotate(f"{r['h_m'] * 1e3:g} mm" if family == "ring" else f"{r['stiffness_factor']:g}",
+                ax.annotate({"ring": f"{r['h_m'] * 1e3:g} mm", "extrinsic": "extrinsic"}.get(
+                    family, f"{r['stiffness_factor']:g}"),
                             (r["stepping_time_s"], r["value"]), fontsize=7, textcoords="offset points", xytext=(4, 4))
     ax.set_xlabel("stepping time (s, serial)")
     ax.set_ylabel("relative L2 error of v_r at 5 mm")
@@ -334,10 +362,14 @@ def plots(out: Path, rows: list[dict], orders: list[dict]) -> list[Path]:
             a.loglog([r["stiffness_factor"] for r in sel], [r["value"] for r in sel], "o-", label=f"{gauge}")
             if (gauge, "v_r") in cont:
                 a.axhline(cont[(gauge, "v_r")], ls=":", lw=0.8, color=a.lines[-1].get_color())
+            ext = [r["value"] for r in rows
+                   if r["family"] == "extrinsic" and r["gauge"] == gauge and r["metric"] == "v_r"]
+            if ext:
+                a.axhline(ext[0], ls="--", lw=0.8, color=a.lines[-1].get_color())
         sel = [r for r in pen if r["gauge"] == "r5" and r["metric"] == "v_r"]
         b.loglog([r["stiffness_factor"] for r in sel], [r["dt_s"] * 1e9 for r in sel], "o-")
         a.set_xlabel("interfaces.stiffness_factor")
-        a.set_ylabel("relative L2 error of v_r (dotted: no cohesive edges, same h)")
+        a.set_ylabel("relative L2 error of v_r (dotted: no cohesive edges; dashed: extrinsic; same h)")
         b.set_xlabel("interfaces.stiffness_factor")
         b.set_ylabel("time step (ns)")
         for ax in (a, b):
@@ -346,11 +378,14 @@ def plots(out: Path, rows: list[dict], orders: list[dict]) -> list[Path]:
         written.append(save(fig, out / "penalty.png"))
     frac = [r for r in rows if r["family"] == "fracture"]
     if frac:
-        fig, axes = plt.subplots(1, 3, figsize=(15, 4.4), dpi=110)
+        fig, axes = plt.subplots(1, len(FRACTURE_KEYS), figsize=(5 * len(FRACTURE_KEYS), 4.4), dpi=110)
         for ax, metric in zip(axes, FRACTURE_KEYS):
-            for seed in sorted({r["seed"] for r in frac}):
-                sel = sorted((r["h_m"], r["value"]) for r in frac if r["metric"] == metric and r["seed"] == seed)
-                ax.plot([h * 1e3 for h, _ in sel], [v for _, v in sel], "o-", label=f"seed {seed}")
+            for model, style in (("intrinsic", "o-"), ("extrinsic", "s--")):
+                for seed in sorted({r["seed"] for r in frac}):
+                    sel = sorted((r["h_m"], r["value"]) for r in frac if r["metric"] == metric and r["seed"] == seed
+                                 and r.get("model", "intrinsic") == model)
+                    if sel:
+                        ax.plot([h * 1e3 for h, _ in sel], [v for _, v in sel], style, label=f"{model}, seed {seed}")
             ax.set_xlabel("h at the borehole (mm)")
             ax.set_ylabel(metric)
             ax.grid(alpha=0.3)
@@ -360,7 +395,8 @@ def plots(out: Path, rows: list[dict], orders: list[dict]) -> list[Path]:
 
 
 def run(out: Path, families: Sequence[str], sizes: Sequence[float] = SIZES, factors: Sequence[float] = FACTORS,
-        seeds: Sequence[int] = SEEDS, say: Callable[..., None] = print) -> list[dict]:
+        seeds: Sequence[int] = SEEDS, say: Callable[..., None] = print,
+        models: Sequence[str] = MODELS) -> list[dict]:
     """Run the chosen families into OUT; write the tables and plots; return the rows."""
     out.mkdir(parents=True, exist_ok=True)
     work = out / "runs"
@@ -375,7 +411,7 @@ def run(out: Path, families: Sequence[str], sizes: Sequence[float] = SIZES, fact
     if "penalty" in families:
         rows += penalty_family(work, pulse, ref, factors, say)
     if "fracture" in families:
-        rows += fracture_family(work, seeds, say)
+        rows += fracture_family(work, seeds, say, models=models)
     write_table(out / "work_precision.csv", rows, COLUMNS)
     orders = observed_orders(rows)
     if orders:

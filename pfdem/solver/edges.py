@@ -183,7 +183,11 @@ class CohesiveEdges:
         self.dmax = np.zeros(2 * self.count)
         self.inserted_time = np.full(self.count, np.nan)
         self._found = np.empty(self.count, np.int64)
-        self._traction = np.empty((self.count, 4))
+        self._traction = np.empty((self.count, 5))
+        #: Per edge at insertion: the criterion's ratio r (the recovered traction's overshoot of the
+        #: strength in the step it was reached) and the two cells' disagreement (docs/theory.md).
+        self.overshoot = np.full(self.count, np.nan)
+        self.disagreement = np.full(self.count, np.nan)
 
     def check_insertion(self, u: np.ndarray, stress: np.ndarray, corotational: bool, t: float) -> np.ndarray:
         """Cut the welded edges whose recovered traction reaches the strength
@@ -199,11 +203,35 @@ class CohesiveEdges:
         mode = traction[:, 3].astype(np.int8)
         self.init_mode[2 * new] = self.init_mode[2 * new + 1] = mode
         self.inserted_time[new] = t
+        self.overshoot[new], self.disagreement[new] = traction[:, 2], traction[:, 4]
         self.welded[new] = False
         self.intact = select(self.intact, self.welded)
         self.in_kernel = np.union1d(self.in_kernel, new)
         self.kernel_rank[self.in_kernel] = np.arange(len(self.in_kernel))
         return new
+
+    def extrinsic_figures(self, comm: MPI.Comm, dt: float) -> dict | None:
+        """summary.json ``extrinsic`` (collective; None for other models): the owned edges cut, the
+        overshoot of the strength at insertion (r - 1: the traction the law starts from is the
+        recovered one over r), the two cells' disagreement at insertion, the cut edges that failed
+        within one step of their cut (softening shorter than a step) and those whose faces never
+        parted (pinned: a cut whose vertices stayed one node each)."""
+        if not self.extrinsic:
+            return None
+        cut = self.owned & ~self.welded
+        failed = cut & (self.failure_time - self.inserted_time <= 1.5 * dt)
+        pinned = cut & (self.dmax.reshape(-1, 2).max(1) == 0.0)
+        count = comm.allreduce(int(cut.sum()))
+
+        def stats(x):
+            n, total = comm.allreduce(len(x)), comm.allreduce(float(x.sum()))
+            top = comm.allreduce(float(x.max(initial=-np.inf)), op=MPI.MAX)
+            return {"mean": total / n if n else None, "max": top if n else None}
+
+        return {"cut": count, "overshoot": stats(self.overshoot[cut] - 1.0),
+                "cell_disagreement": stats(self.disagreement[cut]),
+                "failed_within_one_step": comm.allreduce(int(failed.sum())),
+                "pinned": comm.allreduce(int(pinned.sum()))}
 
     # Per-point views of the per-edge parameters (2 points per edge), for the numpy energies.
     @property

@@ -415,4 +415,5 @@ class Simulation:
             "zones": zones,
             "raised_penalty_edges": self.raised_edges,
             "contact": self.contact.figures(m.edges.released_count()),
+            **({"extrinsic": m.edges.extrinsic_figures(comm, self.step.dt_range[1])} if m.extrinsic else {}),
         }

@@ -40,8 +40,9 @@ def initiation(u: np.ndarray, intact: np.ndarray, cells: np.ndarray, node_a: np.
     t_n = T.n, t_s = T.t in its current frame (:func:`pfdem.solver.kernels.cohesive._current_frame`,
     or the reference one). Where r = :func:`pfdem.laws.extrinsic.insertion_ratio` > 1 with the
     kind's row (t_n0, t_s0, G_I, G_II, tan phi) of ``table``, the edge is listed in ``found`` and
-    ``traction`` holds (t_n, t_s, r, mode: 0 tensile, 1 shear, the term that reached r). Returns
-    how many."""
+    ``traction`` holds (t_n, t_s, r, mode: 0 tensile, 1 shear, the term that reached r, and the two
+    cells' disagreement |(P_a - P_b) N_0| / |T|, how far apart the two constant stresses are).
+    Returns how many."""
     count = 0
     for e in intact:
         a, b = cells[e, 0], cells[e, 1]
@@ -66,6 +67,9 @@ def initiation(u: np.ndarray, intact: np.ndarray, cells: np.ndarray, node_a: np.
             found[count] = e
             traction[count, 0], traction[count, 1], traction[count, 2] = tn, ts, r
             traction[count, 3] = 0.0 if max(tn, 0.0) / tn0 >= abs(ts) / (ts0 + tan_phi * max(-tn, 0.0)) else 1.0
+            dx = (stress[a, 0] - stress[b, 0]) * nx0 + (stress[a, 1] - stress[b, 1]) * ny0
+            dy = (stress[a, 2] - stress[b, 2]) * nx0 + (stress[a, 3] - stress[b, 3]) * ny0
+            traction[count, 4] = np.sqrt(dx * dx + dy * dy) / np.sqrt(tx_ * tx_ + ty_ * ty_)
             count += 1
     return count
 
