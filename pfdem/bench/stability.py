@@ -14,7 +14,8 @@ an output file) is a defect and is reported as such.
     ring with never-breaking cohesive edges (bulk + penalty), both for 20 us so that a slowly
     growing instability shows, on the paper baseline for 3 us (fracture and contact; nearly
     every edge breaks) and on the paper baseline at 0.1 GPa for 8 us (a third of the edges
-    stay intact). The largest stable cfl, refined by bisection, is the measured limit
+    stay intact), and both with extrinsic edges (``ring-extrinsic``, ``extrinsic-0.1GPa-8us``:
+    the step must hold however the nodes have split). The largest stable cfl, refined by bisection, is the measured limit
     over the estimate: it must be >= 1 (the estimate is safe) and <= 2 (not more than 2x too
     cautious). With fracture, a too-large step can stay bounded by breaking edges that should
     not break (softening absorbs the growing mode), so the table also gives the largest cfl whose
@@ -68,6 +69,12 @@ SCENES = {  # name -> (preset, settings given the pulse file); the rings ring on
     # cannot hide behind edges that break anyway (at full pressure nearly all do by 3 us).
     "baseline-0.1GPa-8us": lambda pulse: ("paper-baseline", ["t_end=8e-6", "output.every=2e-6",
                                                             "explosive.initial_pressure=0.1e9"]),
+    # Extrinsic edges: the welded ring (the continuum's step), and the same fracture scene cut as
+    # it fails (nodes split as edges are cut: the step must hold for every grouping).
+    "ring-extrinsic": lambda pulse: ("paper-baseline", ring(pulse, t_end=20e-6) + never_breaking(None)),
+    "extrinsic-0.1GPa-8us": lambda pulse: ("paper-baseline", ["t_end=8e-6", "output.every=2e-6",
+                                                             "explosive.initial_pressure=0.1e9",
+                                                             "interfaces.model='extrinsic'"]),
 }
 
 

@@ -210,11 +210,14 @@ class Model:
         return self.X[nodes], self.part.cell_xy[nodes // 3].mean(1)
 
     # -------------------------------------------------------------- stable step
-    def stiffness_bound(self, contact_rows: np.ndarray | None = None, edges: bool = True) -> float:
+    def stiffness_bound(self, contact_rows: np.ndarray | None = None, edges: bool = True,
+                        grouped: bool = True) -> float:
         """Largest omega^2 <= max_i sum_j |K_ij| / m_i (Gershgorin, per node and direction) on this
         rank: the bulk, the cohesive springs of the edges still in the kernel (released ones only
         soften; left out if not ``edges``) and ``contact_rows`` (per node), the contact springs
-        that may act on a node."""
+        that may act on a node. With extrinsic edges a vertex group is one node (its row at most
+        the sum of its corners', over its mass: docs/theory.md); not ``grouped``: every corner on
+        its own, the bound once every edge is cut."""
         rows = np.zeros((self.nnodes, 2))
         if contact_rows is not None:
             rows += contact_rows[:, None]
@@ -226,7 +229,7 @@ class Model:
         adv = self.advanced
         if len(adv) == 0:
             return 0.0
-        if self.extrinsic:
+        if self.extrinsic and grouped:
             # Welded corners are one node: its row is at most the sum of theirs, over its mass.
             self.groups.accelerations(rows)
             return float(np.max(rows[adv]))

@@ -40,6 +40,14 @@ class StableStep:
         self.beta = 2.0 * xi / self.omega_max
         self.dt_stable = 2.0 / self.omega_max * (math.sqrt(1.0 + xi * xi) - xi)
         dt = scene.solver.cfl * self.dt_stable
+        #: Extrinsic edges: the stable step once every edge is cut (each corner its own node), which
+        #: the step never exceeds whatever the cuts (docs/theory.md); None for the other models.
+        self.dt_all_cut = None
+        if model.extrinsic:
+            omega = self.bound_omega(contact.enabled and (contact.on or not self.adaptive), grouped=False)
+            xi_cut = 0.5 * self.beta * omega  # the fixed beta's damping ratio at that omega
+            self.dt_all_cut = 2.0 / omega * (math.sqrt(1.0 + xi_cut * xi_cut) - xi_cut)
+            dt = min(dt, self.dt_all_cut)
         self.nsteps = max(1, int(math.ceil(scene.t_end / dt - 1e-9)))
         self.dt = scene.t_end / self.nsteps
         self.dt_range = [self.dt, self.dt]  # smallest and largest step taken
@@ -82,11 +90,12 @@ class StableStep:
         return ("the bulk sets it: the smallest element (geometry.h_inner) and the fastest wave (the minerals' "
                 "youngs_modulus, poisson_ratio, density)")
 
-    def bound_omega(self, with_contact: bool) -> float:
+    def bound_omega(self, with_contact: bool, grouped: bool = True) -> float:
         """omega_max over all ranks (collective): the Gershgorin bound of the bulk and the cohesive
-        edges in the kernel, plus contact's springs if ``with_contact``."""
+        edges in the kernel, plus contact's springs if ``with_contact``; extrinsic edges' corners
+        in their vertex groups, or each on its own if not ``grouped``."""
         rows = self.contact.stiffness_rows() if with_contact else None
-        return math.sqrt(self.comm.allreduce(self.model.stiffness_bound(rows), op=MPI.MAX))
+        return math.sqrt(self.comm.allreduce(self.model.stiffness_bound(rows, grouped=grouped), op=MPI.MAX))
 
     def stable(self) -> float:
         """The stable step now (collective): 2 / omega_max (sqrt(1 + xi^2) - xi) with omega_max^2 the
@@ -102,6 +111,8 @@ class StableStep:
         Returns (dt, steps left) or None when the step stays (collective)."""
         remaining = self.scene.t_end - t
         new = self.scene.solver.cfl * self.stable()
+        if self.dt_all_cut is not None:
+            new = min(new, self.dt_all_cut)
         steps = max(1, int(math.ceil(remaining / new - 1e-9)))
         new = remaining / steps
         if abs(new - self.dt) <= 0.01 * self.dt:  # not worth a change
@@ -118,4 +129,5 @@ class StableStep:
         return {"dt": self.dt_range[0] if self.adaptive else self.dt, "dt_stable_estimate": self.dt_stable,
                 "time_step": {"mode": self.scene.solver.time_step, "dt_min": self.dt_range[0],
                               "dt_max": self.dt_range[1], "mean_dt": self.scene.t_end / max(steps, 1),
-                              "changes": self.changes}}
+                              "changes": self.changes,
+                              **({"dt_all_cut": self.dt_all_cut} if self.dt_all_cut is not None else {})}}
