@@ -344,8 +344,9 @@ def plots(out: Path, rows: list[dict], orders: list[dict]) -> list[Path]:
                              "penalty": "never-breaking intrinsic edges, factor 1 ... 1000",
                              "extrinsic": "never-breaking extrinsic edges, h = 0.5 mm"}[family])
             for r in sel:
-                ax.annotate({"ring": f"{r['h_m'] * 1e3:g} mm", "extrinsic": "extrinsic"}.get(
-                    family, f"{r['stiffness_factor']:g}"),
+                label = (f"{r['h_m'] * 1e3:g} mm" if family == "ring" else "extrinsic" if family == "extrinsic"
+                         else f"{r['stiffness_factor']:g}")
+                ax.annotate(label,
                             (r["stepping_time_s"], r["value"]), fontsize=7, textcoords="offset points", xytext=(4, 4))
     ax.set_xlabel("stepping time (s, serial)")
     ax.set_ylabel("relative L2 error of v_r at 5 mm")
