@@ -16,8 +16,9 @@ an output file) is a defect and is reported as such.
     every edge breaks) and on the paper baseline at 0.1 GPa for 8 us (a third of the edges
     stay intact), and both with extrinsic edges (``ring-extrinsic``, ``extrinsic-0.1GPa-8us``:
     the step must hold however the nodes have split). The largest stable cfl, refined by
-    bisection, is the measured limit over the estimate: it must be >= 1 (the estimate is safe) and <= 2 (not more than 2x too
-    cautious). With fracture, a too-large step can stay bounded by breaking edges that should
+    bisection, is the measured limit over the estimate: it must be >= 1 (the estimate is safe)
+    and <= 2 (not more than 2x too cautious). With fracture, a too-large step can stay bounded
+    by breaking edges that should
     not break (softening absorbs the growing mode), so the table also gives the largest cfl whose
     broken edges and external work stay within 5 % of the cfl = 0.1 run.
 ``stiffness``
