@@ -37,6 +37,10 @@ CASES["paper-full"] = CASES["paper"] + ["solver.active_set=false"]
 # (about 70 % of its edges broken by 2 us), histories as the paper baseline writes them.
 CASES["200k-fracture"] = ["geometry.h_inner=0.06e-3", "geometry.h_outer=0.06e-3", "t_end=4e-6", "output.every=0",
                           "output.history_every=0.05e-6"]
+# The same with extrinsic edges (the continuum until an edge is cut): the paper baseline to 32 us,
+# and the 200k ring through the first 4 us of the blast.
+CASES["paper-extrinsic"] = CASES["paper"] + ["interfaces.model='extrinsic'"]
+CASES["200k-fracture-extrinsic"] = CASES["200k-fracture"] + ["interfaces.model='extrinsic'"]
 # The first microsecond of the paper baseline: a quick check that the benchmark runs.
 CASES["paper-1us"] = ["t_end=1e-6"]
 # The paper baseline until it has shattered (contact on, the list rebuilt and extended): a run that

@@ -5,7 +5,8 @@
 Cases (pfdem.bench.solver.CASES): ``paper``, the paper baseline to 32 us (wall time includes
 meshing); ``paper-nocontact``; ``200k``, the ring at h = 0.06 mm (about 200,000 cells, intrinsic
 cohesive edges everywhere) for 0.2 us; ``200k-fracture``, the same ring through the first 4 us
-of the blast, with fracture and contact. Each case and rank count runs ``--repeat`` times; the
+of the blast, with fracture and contact; ``paper-extrinsic`` and ``200k-fracture-extrinsic``, the
+same with extrinsic edges (``interfaces.model = "extrinsic"``). Each case and rank count runs ``--repeat`` times; the
 table gives medians. A warm-up run comes first (the paper baseline to 6 us, serial), so that no
 timed run includes numba compiling the kernels: in a fresh checkout that run compiles and
 caches them, and its wall time is reported as the cold start.
