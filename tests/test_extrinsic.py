@@ -181,3 +181,36 @@ def test_nothing_failing_is_the_continuous_mesh(tmp_path):
     for col in range(xg.shape[1]):
         assert np.abs(xg[:, col] - ng[:, col]).max() <= 1e-9 * np.abs(ng[:, col]).max() + 1e-12
     assert not (~xs.model.edges.welded).any()
+
+
+@pytest.mark.parametrize("mu", [0.3, 0.6])
+def test_a_failed_closed_cut_carries_coulomb_friction(mu):
+    """One failed edge (d_max > d_c) pressed closed by 1 um against K_c and slid along: its shear
+    traction sticks (K_c d_s) until it reaches mu K_c |d_n|, then slides at it; the work beyond
+    the elastic stick is dissipated, mu K_c |d_n| per unit slip and area, to 1e-12."""
+    from pfdem.solver.kernels.extrinsic import extrinsic_forces
+
+    length, kc, closed = 1e-3, 1e14, -1e-6
+    node_a, node_b = np.array([[0, 1]]), np.array([[2, 3]])
+    arrays = dict(normal=np.array([[0.0, 1.0]]), tangent=np.array([[1.0, 0.0]]), length=np.array([length]),
+                  kc=np.array([kc]), beta=np.array([2.0]), strength=np.array([[30e6, 1e-8]]), t0=np.zeros((1, 2)))
+    dmax, damage, dn, ds = np.full(2, 2e-8), np.ones(2), np.zeros(2), np.zeros(2)
+    force, couple, events, slip = np.zeros((2, 2)), np.zeros((1, 2)), np.zeros((2, 1), np.int64), np.zeros(2)
+    limit = mu * kc * -closed
+    stick = limit / kc
+    total, slides = 0.0, []
+    for s in np.linspace(0.0, 10 * stick, 401)[1:]:
+        u = np.array([[0.0, 0.0], [0.0, 0.0], [s, closed], [s, closed]])
+        out = extrinsic_forces(u, np.array([0]), node_a, node_b, arrays["normal"], arrays["tangent"],
+                               arrays["length"], False, arrays["kc"], arrays["beta"], arrays["strength"],
+                               arrays["t0"], dmax, damage, dn, ds, np.array([True]), force, couple, events, 0.5,
+                               slip, mu)
+        total += out[0]
+        slides.append(force[0, 0] / (0.5 * length))
+    slides = np.array(slides)
+    assert slides[-1] == pytest.approx(limit, rel=1e-12) and slides.max() <= limit * (1 + 1e-12)
+    assert force[0, 1] / (0.5 * length) == pytest.approx(kc * closed, rel=1e-12)  # the faces' compression
+    # Dissipated: the friction's work past the stick, mu K_c |d_n| (s_end - stick) per unit area.
+    assert total == pytest.approx(limit * (10 * stick - stick) * length, rel=1e-9)
+
+

@@ -255,7 +255,7 @@ class CohesiveEdges:
             out = xkernels.extrinsic_forces(u, edges, self.node_a, self.node_b, self.normal, self.tangent,
                                             self.length, corotational, self.kc, self.beta, self.strength, self.t0,
                                             self.dmax, self.damage, self.dn, self.ds, self.owned, self.point_force,
-                                            self.couple, self.events, self.reach)
+                                            self.couple, self.events, self.reach, self.slip, self.friction)
             self.n_full, self.n_open = out[1], out[2]
             return out
         out = kernels.cohesive_forces(u, edges, self.node_a, self.node_b, self.normal, self.tangent, self.length,
@@ -295,10 +295,11 @@ class CohesiveEdges:
         zeroed, so that the energy held counts them no more."""
         if self.extrinsic:
             lost = float(xkernels.extrinsic_energy(edges, self.dn, self.ds, self.dmax, self.strength, self.beta,
-                                                   self.kc, self.length, self.owned))
+                                                   self.kc, self.length, self.owned, self.damage, self.slip,
+                                                   self.friction))
             self._leave(edges)
             points = np.stack([2 * edges, 2 * edges + 1], axis=1).ravel()
-            self.dn[points] = self.ds[points] = 0.0
+            self.dn[points] = self.ds[points] = self.slip[points] = 0.0
             return lost
         points = np.stack([2 * edges, 2 * edges + 1], axis=1).ravel()
         mine = np.repeat(self.owned[edges], 2)
@@ -343,7 +344,8 @@ class CohesiveEdges:
             return 0.0
         if self.extrinsic:
             return float(xkernels.extrinsic_energy(self.in_kernel, self.dn, self.ds, self.dmax, self.strength,
-                                                   self.beta, self.kc, self.length, self.owned))
+                                                   self.beta, self.kc, self.length, self.owned, self.damage,
+                                                   self.slip, self.friction))
         return float(kernels.cohesive_energy(self.dn, self.ds, self.damage, self.stiffness, self.length, self.owned,
                                              self.slip, self.friction))
 
@@ -362,8 +364,11 @@ class CohesiveEdges:
         return comm.allreduce(int(self.raised[self.owned].sum()))
 
     def released_count(self) -> int:
-        """Owned edges that have left the cohesive kernel (this rank)."""
-        return int(self.owned.sum() - self.owned[self.in_kernel].sum()) if self.count else 0
+        """Owned edges that have left the cohesive kernel (this rank); welded extrinsic edges, never
+        in it, are not counted."""
+        if not self.count:
+            return 0
+        return int((self.owned & ~self.welded).sum() - self.owned[self.in_kernel].sum())
 
     def fracture_figures(self, comm: MPI.Comm, center: Sequence[float] = (0.0, 0.0), crushed: float = 0.0) -> dict:
         """summary.json ``fracture`` (collective): broken edges, crack and damaged lengths by kind, the

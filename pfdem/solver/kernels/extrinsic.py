@@ -12,6 +12,7 @@ import numpy as np
 from numba import njit
 
 from pfdem.laws import extrinsic as law
+from pfdem.laws.cohesive import friction_traction
 from pfdem.solver.kernels.arrays import FAST, U1, U2
 from pfdem.solver.kernels.bulk import first_piola, gradient
 from pfdem.solver.kernels.cohesive import _current_frame
@@ -79,13 +80,19 @@ def extrinsic_forces(u: np.ndarray, edges: np.ndarray, node_a: np.ndarray, node_
                      tangent: np.ndarray, length: np.ndarray, current_frame: bool, kc: np.ndarray, beta: np.ndarray,
                      strength: np.ndarray, t0: np.ndarray, dmax: np.ndarray, damage: np.ndarray, dn: np.ndarray,
                      ds: np.ndarray, owned: np.ndarray, point_force: np.ndarray, couple: np.ndarray,
-                     events: np.ndarray, reach: float) -> tuple[float, int, int]:
+                     events: np.ndarray, reach: float, slip: np.ndarray, mu: float) -> tuple[float, int, int]:
     """Forces of the inserted edges, per integration point (p = 0, 1 at the end nodes, w = L / 2):
     d = u_B - u_A in the edge's frame (current or reference, as the intrinsic pass), the tractions
     of :func:`pfdem.laws.extrinsic.tractions` with the edge's ``strength[e] = (sigma_c, d_c)``,
     ``t0[e]`` (the traction at insertion), ``beta[e]`` and compression penalty ``kc[e]``; the
     force on A is T = w (t_n n + t_s t) (-T on B) and the frame's couple
     Q = sum_p w (t_s d_n - t_n d_s) / |m| as in :func:`pfdem.solver.kernels.cohesive.cohesive_forces`.
+
+    With friction (``mu`` > 0, and faces that resist compression, K_c > 0) the spent fraction D of
+    a closed point carries Coulomb friction, t_s += D tau with tau from
+    :func:`pfdem.laws.cohesive.friction_traction` (stick stiffness K_c, slip kept in ``slip``), as
+    the intrinsic law's damaged fraction does; it dissipates its work over the step
+    (trapezoidal) less the change of the energy D tau^2 / (2 K_c) it holds.
 
     Returns the energy dissipated by owned edges, sum w sigma_c (d_max' - d_max) / 2 (capped at
     d_c), how many edges reached full failure (d_max >= d_c at both points; listed in
@@ -96,6 +103,7 @@ def extrinsic_forces(u: np.ndarray, edges: np.ndarray, node_a: np.ndarray, node_
     became_full = 0
     released = 0
     for e in edges:
+        friction = mu > 0.0 and kc[e] > 0.0
         eu = np.uint64(e)
         e2 = eu + eu
         was_full = damage[e2] >= 1.0 and damage[e2 + U1] >= 1.0
@@ -123,8 +131,17 @@ def extrinsic_forces(u: np.ndarray, edges: np.ndarray, node_a: np.ndarray, node_
             tn, ts, after = law.tractions(new_n, new_s, dmax[kk], sc, dc, be, k, t0[e, 0], t0[e, 1])
             if owned[e]:
                 out += w * law.dissipated(dmax[kk], after, sc, dc)
+            d_new = law.damage(after, dc)
+            if friction and (damage[kk] > 0.0 or d_new > 0.0):
+                d_old, old_s = damage[kk], ds[kk]
+                tau_old = k * (old_s - slip[kk])
+                tau, slip[kk] = friction_traction(new_n, new_s, slip[kk], k, k, mu)
+                ts += d_new * tau
+                if owned[e]:
+                    work = 0.5 * (d_old * tau_old + d_new * tau) * (new_s - old_s)
+                    out += w * (work - (d_new * tau * tau - d_old * tau_old * tau_old) / (2.0 * k))
             dmax[kk] = after
-            damage[kk] = law.damage(after, dc)
+            damage[kk] = d_new
             dn[kk], ds[kk] = new_n, new_s
             full = full and damage[kk] >= 1.0
             opened = opened and new_n >= 0.0
@@ -162,14 +179,19 @@ def extrinsic_forces(u: np.ndarray, edges: np.ndarray, node_a: np.ndarray, node_
 
 @njit(**FAST)
 def extrinsic_energy(edges: np.ndarray, dn: np.ndarray, ds: np.ndarray, dmax: np.ndarray, strength: np.ndarray,
-                     beta: np.ndarray, kc: np.ndarray, length: np.ndarray, owned: np.ndarray) -> float:
-    """Elastic energy held by the listed owned edges: sum w :func:`pfdem.laws.extrinsic.held`."""
+                     beta: np.ndarray, kc: np.ndarray, length: np.ndarray, owned: np.ndarray, damage: np.ndarray,
+                     slip: np.ndarray, mu: float) -> float:
+    """Elastic energy held by the listed owned edges: sum w :func:`pfdem.laws.extrinsic.held`, and
+    with friction the spent fraction's friction spring, D tau^2 / (2 K_c), tau = K_c (d_s - p)."""
     total = 0.0
     for e in edges:
         if owned[e]:
             w = 0.5 * length[e]
             for kk in range(2 * e, 2 * e + 2):
                 total += w * law.held(dn[kk], ds[kk], dmax[kk], strength[e, 0], strength[e, 1], beta[e], kc[e])
+                if mu > 0.0 and kc[e] > 0.0 and damage[kk] > 0.0:
+                    tau = kc[e] * (ds[kk] - slip[kk])
+                    total += w * damage[kk] * tau * tau / (2.0 * kc[e])
     return total
 
 
