@@ -112,3 +112,20 @@ def test_corotational_kinematics_agree_with_small_strain_at_small_strain(tmp_pat
     assert not np.array_equal(g["vx"], g_small["vx"])
     # ... and as the strains here are ~1e-3, they differ at that relative level only.
     assert np.abs(g["vx"] - g_small["vx"]).max() < 1e-2 * np.abs(g_small["vx"]).max()
+
+
+def test_extrinsic_edges_that_never_fail_keep_the_continuums_error(tmp_path, reference):
+    """Extrinsic edges on every interior edge, unbreakable, on 1 and 2 ranks: the ring's velocity
+    error against the reference is the continuous mesh's to 1e-9 (an intrinsic penalty at the
+    default factor makes it about seven times larger: docs/accuracy.md), at the same step."""
+    unbreakable = ["interfaces.model='extrinsic'", "contact.model='none'"] + [
+        f"interfaces.{k}.{s}=1e12" for k in ("intragranular", "grain_boundary")
+        for s in ("tensile_strength", "shear_strength")]
+    out_c, g_c, _ = run_ring(tmp_path, 0.5e-3, name="continuum")
+    steps_c = json.loads((out_c / "summary.json").read_text())["steps"]
+    for ranks in (1, 2):
+        out, g, _ = run_ring(tmp_path, 0.5e-3, ranks=ranks, extra=unbreakable,
+                             name=f"extrinsic-{ranks}")
+        s = json.loads((out / "summary.json").read_text())
+        assert s["steps"] == steps_c and s["extrinsic"]["cut"] == 0
+        assert errors(g, reference) == pytest.approx(errors(g_c, reference), rel=1e-9)
