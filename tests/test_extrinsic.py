@@ -214,3 +214,42 @@ def test_a_failed_closed_cut_carries_coulomb_friction(mu):
     assert total == pytest.approx(limit * (10 * stick - stick) * length, rel=1e-9)
 
 
+
+
+def test_an_adaptive_extrinsic_run_starts_at_the_continuums_step_and_keeps_the_ranks_identical(tmp_path):
+    """solver.time_step = "adaptive" with extrinsic edges (the paper baseline, 3 us): the step
+    starts at the welded continuum's (no contact, no springs), is re-estimated as edges are cut
+    and as contact's candidate list changes (its springs at the listed cells' nodes only), never
+    exceeds the all-cut bound; the balance closes and 2 ranks equal 1."""
+    import json
+
+    from conftest import run_pfdem
+
+    runs = {}
+    for ranks in (1, 2):
+        runs[ranks] = tmp_path / f"r{ranks}"
+        r = run_pfdem("run", "paper-baseline", "-o", str(runs[ranks]), "-q", "--set", "t_end=3e-6",
+                      "--set", "output.every=0", "--set", "solver.time_step='adaptive'",
+                      "--set", "interfaces.model='extrinsic'", ranks=ranks)
+        assert r.returncode == 0, r.stderr
+    assert (runs[1] / "gauges.csv").read_bytes() == (runs[2] / "gauges.csv").read_bytes()
+    s = json.loads((runs[1] / "summary.json").read_text())
+    welded = json.loads((runs[1] / "summary.json").read_text())["dt_stable_estimate"] * 0.5
+    step = s["time_step"]
+    assert step["dt_max"] == pytest.approx(welded, rel=0.02) and step["changes"] >= 2
+    assert step["dt_min"] < 0.5 * step["dt_max"]  # cut edges' springs and contact shortened it
+    e = np.genfromtxt(runs[1] / "energy.csv", delimiter=",", names=True)
+    late = e["external_work"] > 0.01 * e["external_work"].max()
+    assert np.abs(e["balance_error"][late]).max() < 0.01
+
+
+def test_contacts_rows_count_only_the_listed_cells_when_asked():
+    """Contact's Gershgorin rows: at every node for the fixed step; at the nodes of the candidate
+    list's cells for the adaptive one, so none before there is a list."""
+    from pfdem.solver.contact import Contact
+
+    m = fan_model((3, 3))
+    c = Contact(block_scene((H, H), 1e-6, EXTRINSIC), m, m.part, MPI.COMM_SELF)
+    every = c.stiffness_rows()
+    assert (every > 0).all() and len(every) == m.nnodes
+    assert not c.stiffness_rows(listed_only=True).any()

@@ -5,8 +5,9 @@
 The stable step is cfl * 2 / omega_max with omega_max^2 a Gershgorin bound over the nodes
 (theory.md). Once the ring has shattered, the bound's largest rows are contact's: each node
 is given three contact springs of factor * E, row sum 6 sqrt(2) factor E
-(Contact.stiffness_rows), whatever the contacts it actually has. This script runs the paper
-baseline with the adaptive step (re-estimated when contact starts and every 100 steps) and
+(Contact.stiffness_rows), whatever the contacts it actually has (with the adaptive step, each
+node of a cell in the candidate list). This script runs the paper baseline with the adaptive
+step (re-estimated when contact starts, when the candidate list changes and every 100 steps) and
 those rows multiplied by s, serially and in one process per s, and reports the steps taken,
 the largest step, the largest |balance error| and whether the run stayed stable (exit 0: the
 run's own instability check, at every history row and every 200 steps, never stopped it with
@@ -30,7 +31,7 @@ import sys
 from pfdem.solver.contact import Contact
 scale = float(sys.argv[1])
 rows = Contact.stiffness_rows
-Contact.stiffness_rows = lambda self: rows(self) * scale
+Contact.stiffness_rows = lambda self, *args: rows(self, *args) * scale
 from pfdem.cli import main
 sys.exit(main(sys.argv[2:]))
 """

@@ -426,8 +426,16 @@ class Contact:
                 "search_time_s": red(self.search_time, MPI.MAX), "pair_evaluations": red(self.evaluated),
                 "pairs_skipped_apart": red(self.skipped)}
 
-    def stiffness_rows(self) -> np.ndarray:
+    def stiffness_rows(self, listed_only: bool = False) -> np.ndarray:
         """Gershgorin row bound, per node, of the contact springs that may act on it: a shallow
         overlap along a side is a spring of about factor E between the two triangles' nodes;
-        three such pairs per node, each row summing to at most 2 sqrt 2 times that."""
-        return np.repeat(6.0 * math.sqrt(2.0) * self.factor * self.cell_E, 3)
+        three such pairs per node, each row summing to at most 2 sqrt 2 times that. With
+        ``listed_only``, only at the nodes of the cells in the candidate list (no contact spring
+        acts on any other node until the list changes; none before there is a list)."""
+        rows = np.repeat(6.0 * math.sqrt(2.0) * self.factor * self.cell_E, 3)
+        if listed_only:
+            listed = np.zeros(len(self.cell_E), bool)
+            if self.layer is not None:
+                listed[self.pair_a] = listed[self.pair_b] = True
+            rows *= np.repeat(listed, 3)
+        return rows

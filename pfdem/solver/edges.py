@@ -182,6 +182,8 @@ class CohesiveEdges:
         self.t0 = np.zeros((self.count, 2))
         self.dmax = np.zeros(2 * self.count)
         self.inserted_time = np.full(self.count, np.nan)
+        #: Edges cut since the adaptive step was last re-estimated (their springs are new).
+        self.cuts_since_restep = 0
         self._found = np.empty(self.count, np.int64)
         self._traction = np.empty((self.count, 5))
         #: Per edge at insertion: the criterion's ratio r (the recovered traction's overshoot of the
@@ -203,6 +205,7 @@ class CohesiveEdges:
         mode = traction[:, 3].astype(np.int8)
         self.init_mode[2 * new] = self.init_mode[2 * new + 1] = mode
         self.inserted_time[new] = t
+        self.cuts_since_restep += n
         self.overshoot[new], self.disagreement[new] = traction[:, 2], traction[:, 4]
         self.welded[new] = False
         self.intact = select(self.intact, self.welded)

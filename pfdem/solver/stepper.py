@@ -339,7 +339,13 @@ class Simulation:
                 if mon.due(n + 1, t, dt, last):
                     due.append(mon)
             check = stability.due(n + 1, t, dt, last) or (len(due) > 0 and any(mon.writes for mon in due))
-            restep = self.adaptive and not last and (contact.on != was_on or (n + 1) % timestep.RESTEP_EVERY == 0)
+            # An adaptive step is re-estimated when contact starts, when its candidate list changes
+            # (its springs are counted at the listed cells' nodes only; the decisions are global)
+            # and every RESTEP_EVERY steps.
+            listed_changed = needs is not None and (needs[0] or needs[1])
+            restep = self.adaptive and not last and (contact.on != was_on or listed_changed
+                                                     or (n + 1) % timestep.RESTEP_EVERY == 0
+                                                     or self.cut_anywhere())
             if fused:
                 # v_{n+1} is formed only where it is read; then u stays at t for the monitors (and
                 # for a new step size) and the next iteration drifts.
@@ -374,6 +380,8 @@ class Simulation:
             if last:
                 break
             if restep:
+                if m.extrinsic:
+                    m.edges.cuts_since_restep = 0
                 changed = self.step.restep(t, adv, v_half, v_now)
                 if changed is not None:
                     dt, seg_steps = changed
@@ -382,6 +390,15 @@ class Simulation:
         self.stepping_time = time.perf_counter() - t_start
         self.steps_taken = n
         self.u, self.v = u, v_now
+
+    def cut_anywhere(self) -> bool:
+        """Extrinsic edges: whether any rank cut an edge since the step was last re-estimated (a
+        cut's compression spring and its split nodes stiffen the mesh; collective on several
+        ranks: one reduction of one integer per step, adaptive runs only)."""
+        if not self.model.extrinsic:
+            return False
+        cut = int(self.model.edges.cuts_since_restep > 0)
+        return bool(self.comm.allreduce(cut, op=MPI.MAX)) if self.comm.size > 1 else bool(cut)
 
     @property
     def adaptive(self) -> bool:

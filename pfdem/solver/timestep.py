@@ -6,8 +6,9 @@
 once contact is on, its springs), with xi the damping ratio at omega_max of
 stiffness-proportional damping, beta = 2 xi / omega_max. The step taken is ``solver.cfl``
 of it, rounded so that whole steps end at t_end. A fixed step counts contact's springs from
-the start; an adaptive one (``solver.time_step = "adaptive"``) re-estimates the step every
-``RESTEP_EVERY`` steps and when contact starts, once it is on with contact's springs.
+the start, at every node; an adaptive one (``solver.time_step = "adaptive"``) re-estimates the
+step every ``RESTEP_EVERY`` steps, when contact starts and when contact's candidate list changes,
+with contact's springs at the nodes of the listed cells only (no other node can feel one).
 """
 
 from __future__ import annotations
@@ -90,18 +91,26 @@ class StableStep:
         return ("the bulk sets it: the smallest element (geometry.h_inner) and the fastest wave (the minerals' "
                 "youngs_modulus, poisson_ratio, density)")
 
-    def bound_omega(self, with_contact: bool, grouped: bool = True) -> float:
+    def bound_omega(self, with_contact: bool, grouped: bool = True, listed_only: bool = False) -> float:
         """omega_max over all ranks (collective): the Gershgorin bound of the bulk and the cohesive
-        edges in the kernel, plus contact's springs if ``with_contact``; extrinsic edges' corners
+        edges in the kernel, plus contact's springs if ``with_contact`` (at every node, or with
+        ``listed_only`` at the nodes of the contact candidates'cells); extrinsic edges' corners
         in their vertex groups, or each on its own if not ``grouped``."""
-        rows = self.contact.stiffness_rows() if with_contact else None
+        rows = self.contact.stiffness_rows(listed_only) if with_contact else None
         return math.sqrt(self.comm.allreduce(self.model.stiffness_bound(rows, grouped=grouped), op=MPI.MAX))
 
     def stable(self) -> float:
         """The stable step now (collective): 2 / omega_max (sqrt(1 + xi^2) - xi) with omega_max^2 the
         Gershgorin bound of the bulk, the cohesive edges still in the kernel and, once contact is
         on, its springs; xi = beta omega_max / 2 is the damping ratio of the fixed beta at omega_max."""
-        omega = self.bound_omega(self.contact.on)
+        omega = self.bound_omega(self.contact.on, listed_only=self.adaptive)
+        xi = 0.5 * self.beta * omega
+        return 2.0 / omega * (math.sqrt(1.0 + xi * xi) - xi)
+
+    def all_cut(self) -> float:
+        """Extrinsic edges, adaptive step: the stable step now if every edge were cut (each corner
+        its own node, contact's springs as in :meth:`stable`), which the step never exceeds."""
+        omega = self.bound_omega(self.contact.on, grouped=False, listed_only=self.adaptive)
         xi = 0.5 * self.beta * omega
         return 2.0 / omega * (math.sqrt(1.0 + xi * xi) - xi)
 
@@ -112,6 +121,7 @@ class StableStep:
         remaining = self.scene.t_end - t
         new = self.scene.solver.cfl * self.stable()
         if self.dt_all_cut is not None:
+            self.dt_all_cut = self.all_cut()
             new = min(new, self.dt_all_cut)
         steps = max(1, int(math.ceil(remaining / new - 1e-9)))
         new = remaining / steps
