@@ -253,3 +253,32 @@ def test_contacts_rows_count_only_the_listed_cells_when_asked():
     every = c.stiffness_rows()
     assert (every > 0).all() and len(every) == m.nnodes
     assert not c.stiffness_rows(listed_only=True).any()
+
+
+def test_the_traction_at_insertion_lies_on_the_failure_surface_compression_included():
+    """The recovered traction, past the strength by one step, is brought back along its ray onto
+    the surface: 1/r of it with MAXS; with Mohr-Coulomb the shear line t_s0 + tan(phi) <-t_n>,
+    which 1/r would overshoot (its intercept does not scale). The law starts from it, its
+    compression included."""
+    tn0, ts0, tan_phi = 30e6, 60e6, np.tan(np.radians(30.0))
+    tn, ts = 33e6, 20e6  # tension, MAXS
+    r = law.insertion_ratio(tn, ts, tn0, ts0, 0.0)
+    assert law.surface_scale(tn, ts, tn0, ts0, 0.0) == pytest.approx(1.0 / r, rel=1e-15)
+    tn, ts = -100e6, 125e6  # shear under compression, Mohr-Coulomb
+    r = law.insertion_ratio(tn, ts, tn0, ts0, tan_phi)
+    s = law.surface_scale(tn, ts, tn0, ts0, tan_phi)
+    assert r > 1 and abs(s * ts) == pytest.approx(ts0 + tan_phi * -s * tn, rel=1e-14)
+    assert abs(ts / r) > ts0 + tan_phi * -tn / r  # 1/r lands outside the surface
+    beta = ts0 / tn0
+    sc, dc = law.strength_at_insertion(s * tn, s * ts, beta, 1.0, 1.0)
+    t = law.tractions(0.0, 0.0, 0.0, sc, dc, beta, 1e14, s * tn, s * ts)
+    assert t[:2] == (s * tn, s * ts)  # the compression carried at the cut
+
+
+def test_extrinsic_edges_without_contact_are_warned_of():
+    from pfdem.scene.validate import warnings
+
+    quiet = warnings(load_scene("paper-baseline", [*EXTRINSIC]))
+    loud = warnings(load_scene("paper-baseline", [*EXTRINSIC, "contact.model='none'"]))
+    assert not any("contact.model" in w for w in quiet)
+    assert sum("cut faces carry no compression" in w for w in loud) == 1

@@ -7,17 +7,18 @@ criterion as the intrinsic law). It is then cut, and from zero opening on it fol
 shear openings d_n, d_s (m):
 
 * effective opening  d = sqrt(<d_n>^2 + beta^2 d_s^2),  beta = t_s0 / t_n0 of the edge's kind;
-* the traction at insertion t0 = (t_n, t_s) / r, the recovered traction brought back to the
-  failure surface (r >= 1 is the criterion's ratio at the step it is reached), has the
-  effective strength  sigma_c = sqrt(<t0_n>^2 + t0_s^2 / beta^2)  (t_n0 in pure tension, and
-  t_s0 / beta = t_n0 in pure shear);
+* the traction at insertion t0 = s (t_n, t_s), the recovered traction brought back along its
+  ray to the failure surface (:func:`surface_scale`; s = 1 / r with MAXS, r >= 1 the
+  criterion's ratio at the step it is reached), has the effective strength
+  sigma_c = sqrt(<t0_n>^2 + t0_s^2 / beta^2)  (t_n0 in pure tension, and t_s0 / beta = t_n0 in
+  pure shear);
 * the mixed-mode toughness from the mix at insertion, with the intrinsic law's power law
   (exponent 1): 1 / G_c = m_I / G_I + m_II / G_II with m_I = <t0_n>^2 / sigma_c^2, m_II = 1 - m_I;
   the critical opening d_c = 2 G_c / sigma_c;
 * on the envelope (d >= d_max, the largest d so far) the effective traction is
   t = sigma_c (1 - d / d_c); below it, unloading to the origin, t = sigma_c (1 - d_max / d_c) d / d_max;
 * tractions  t_n = t d_n / d (d_n > 0),  t_s = t beta^2 d_s / d;  at d = 0 before any opening
-  (d_max = 0) the traction at insertion t0 itself;
+  (d_max = 0) the traction at insertion t0 itself, its compression included;
 * compression (d_n < 0): t_n = K_c d_n, the faces' contact penalty (0 without contact);
 * full failure at d_max >= d_c: only the compression is left.
 
@@ -43,6 +44,18 @@ def insertion_ratio(tn: float, ts: float, tn0: float, ts0: float, tan_phi: float
     """r = max(<t_n> / t_n0, |t_s| / t_s(t_n)), t_s(t_n) = t_s0 + tan(phi) <-t_n> (MAXS with
     tan phi = 0, else Mohr-Coulomb with a tension cut-off): the edge is cut where r > 1."""
     return max(max(tn, 0.0) / tn0, abs(ts) / (ts0 + tan_phi * max(-tn, 0.0)))
+
+
+@njit(inline="always", **FAST)
+def surface_scale(tn: float, ts: float, tn0: float, ts0: float, tan_phi: float) -> float:
+    """s such that s (t_n, t_s) lies on the failure surface of :func:`insertion_ratio`, for a
+    traction beyond it: the smaller of t_n0 / <t_n> and t_s0 / (|t_s| - tan(phi) <-t_n>) (the
+    ray's first crossing of the tension cut-off or of the shear line; 1 / r with MAXS)."""
+    s = tn0 / tn if tn > 0.0 else math.inf
+    shear = abs(ts) - tan_phi * max(-tn, 0.0)
+    if shear > 0.0:
+        s = min(s, ts0 / shear)
+    return s
 
 
 @njit(inline="always", **FAST)
@@ -73,8 +86,8 @@ def tractions(dn: float, ds: float, dmax: float, sc: float, dc: float, beta: flo
     if after >= dc:
         return tn, 0.0, after
     if d == 0.0:
-        if after == 0.0:  # not opened yet: the traction at insertion
-            return (t0n if dn >= 0.0 else tn), t0s, after
+        if after == 0.0 and dn == 0.0:  # not moved yet: the traction at insertion
+            return t0n, t0s, after
         return tn, 0.0, after
     t = sc * (1.0 - d / dc) if d >= dmax else sc * (1.0 - dmax / dc) * d / dmax
     scale = t / d

@@ -140,6 +140,8 @@ def warnings(scene: Scene) -> list[str]:
     """
     from pfdem.laws.cohesive import penalty_stiffness
 
+    if scene.interfaces.model == "extrinsic":
+        return extrinsic_warnings(scene)
     if scene.interfaces.model != "intrinsic":
         return []
     out = []
@@ -188,4 +190,27 @@ def warnings(scene: Scene) -> list[str]:
                 f"(t0 = {t0:.3g} Pa, K = {stiffness:.3g} Pa/m{where}): "
                 f"linear softening is impossible on such edges; consistent from {remedy}; {treatment} (docs/theory.md)"
             )
+    return out
+
+
+def extrinsic_warnings(scene: Scene) -> list[str]:
+    """Extrinsic edges: cut faces resist compression through contact's penalty only, so without
+    contact they pass through each other; and a law whose critical opening 2 G / t0 passes the
+    reach of the shortest edges is cut short there (as :func:`warnings` says for intrinsic ones)."""
+    out = []
+    if scene.contact.model == "none":
+        out.append("interfaces.model = \"extrinsic\" with contact.model = \"none\": cut faces carry no compression "
+                   "(their compression is contact's penalty), so closed cracks may pass through each other; set "
+                   "contact.model = \"penalty\" (docs/theory.md)")
+    kinds = ["intragranular"] + ([] if scene.microstructure.kind == "homogeneous" else ["grain_boundary"])
+    reach = scene.interfaces.separation_limit * 0.5 * scene.geometry.h_inner
+    for kind in kinds:
+        p = getattr(scene.interfaces, kind)
+        for mode, what, t0, energy in (("I", "tensile", p.tensile_strength, p.mode_I_energy),
+                                       ("II", "shear", p.shear_strength, p.mode_II_energy)):
+            if 2 * energy / t0 > reach:
+                out.append(f"interfaces.{kind} mode {mode} ({what}): the extrinsic law completes at a separation of "
+                           f"{2 * energy / t0:.3g} m, beyond interfaces.separation_limit x the shortest edges (about "
+                           f"geometry.h_inner / 2) = {reach:.3g} m: such edges break outright before their law has "
+                           f"run its course (docs/theory.md)")
     return out

@@ -176,7 +176,8 @@ class CohesiveEdges:
         self.beta = strengths[:, 1] / strengths[:, 0]
         factor = scene.contact.stiffness_factor if contact_applies(scene) else 0.0
         self.kc = factor * np.minimum(e_a, e_b) / np.maximum(self.length, 1e-300)
-        self.stiffness = np.stack([self.kc, np.zeros(self.count)], axis=1)  # the springs the step bound sees
+        # The springs the step bound sees: the compression, and with friction its stick spring.
+        self.stiffness = np.stack([self.kc, self.kc if scene.contact.friction > 0 else np.zeros(self.count)], axis=1)
         self.raised[:] = False
         self.strength = np.zeros((self.count, 2))  # (sigma_c, d_c)
         self.t0 = np.zeros((self.count, 2))

@@ -249,6 +249,7 @@ class Simulation:
             if groups is not None:  # a group moves as one: its momentum's velocity
                 v0 *= m.mass[:, None]
                 groups.accelerations(v0)
+                self.exchange.refresh(v0)  # the ghost rows held momenta
             self.active.sources(np.flatnonzero((v0[m.cell_nodes] != 0).any((1, 2))))
         if self.contact.on:  # several bodies: contact from the first step
             self.update_contact(u)

@@ -154,9 +154,12 @@ def extrinsic_forces(u: np.ndarray, edges: np.ndarray, node_a: np.ndarray, node_
                 kk = e2 + np.uint64(p)
                 if owned[e]:
                     out += w * law.held(dn[kk], ds[kk], dmax[kk], sc, dc, be, k)
+                    if friction and damage[kk] > 0.0:  # and the friction spring's
+                        tau = k * (ds[kk] - slip[kk])
+                        out += w * damage[kk] * tau * tau / (2.0 * k)
                 dmax[kk] = max(dmax[kk], dc)
                 damage[kk] = 1.0
-                dn[kk] = ds[kk] = 0.0
+                dn[kk] = ds[kk] = slip[kk] = 0.0
                 point_force[kk, 0] = point_force[kk, 1] = 0.0
             couple[e, 0] = couple[e, 1] = 0.0
             if not was_full:
@@ -274,12 +277,13 @@ def relabel(stars: np.ndarray, star_ptr: np.ndarray, star_cell: np.ndarray, labe
 @njit(**FAST)
 def insertion_states(edges: np.ndarray, traction: np.ndarray, law_row: np.ndarray, table: np.ndarray,
                      beta: np.ndarray, t0: np.ndarray, strength: np.ndarray) -> None:
-    """The law's state of newly inserted edges: t0 = (t_n, t_s) / r, their recovered traction on
-    the failure surface, and (sigma_c, d_c) of :func:`pfdem.laws.extrinsic.strength_at_insertion`."""
+    """The law's state of newly inserted edges: t0 = s (t_n, t_s), their recovered traction
+    brought back to the failure surface (:func:`pfdem.laws.extrinsic.surface_scale`), and
+    (sigma_c, d_c) of :func:`pfdem.laws.extrinsic.strength_at_insertion`."""
     for i in range(len(edges)):
         e = edges[i]
-        r = traction[i, 2]
-        tn, ts = traction[i, 0] / r, traction[i, 1] / r
-        t0[e, 0], t0[e, 1] = max(tn, 0.0), ts
         row = law_row[e]
+        scale = law.surface_scale(traction[i, 0], traction[i, 1], table[row, 0], table[row, 1], table[row, 4])
+        tn, ts = traction[i, 0] * scale, traction[i, 1] * scale
+        t0[e, 0], t0[e, 1] = tn, ts
         strength[e, 0], strength[e, 1] = law.strength_at_insertion(tn, ts, beta[e], table[row, 2], table[row, 3])
