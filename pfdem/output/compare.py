@@ -39,7 +39,8 @@ PER_RANK_KEYS = ("active_set.skipped_cell_steps_fraction", "contact.additions", 
 SUMMED_KEYS = ("energy.", "fracture.crack_length_m.", "fracture.damaged_length_m.", "fracture.intergranular_fraction",
                "fracture.intergranular_fraction_outside_crushed", "fracture.grain_boundary_debonded_fraction",
                "fracture.intragranular_broken_fraction", "fracture.gb_preference", "zones.radial_crack_length_m",
-               "zones.radial_crack_path_m", "zones.max_radial_crack_m", "zones.circumferential_crack_length_m")
+               "zones.radial_crack_path_m", "zones.max_radial_crack_m", "zones.circumferential_crack_length_m",
+               "extrinsic.overshoot.mean", "extrinsic.cell_disagreement.mean")
 HISTORIES = ("gauges.csv", "energy.csv", "load.csv")
 #: Relative tolerance of the summed totals between rank counts.
 ROUND_OFF = 1e-12
