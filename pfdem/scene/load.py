@@ -41,9 +41,12 @@ def read_scene_text(source: str) -> tuple[str, Path]:
     raise SceneError(f"scene '{source}' is neither a file nor a preset{did} (presets: {', '.join(preset_names())})")
 
 
-def load_scene(source: str, overrides: list[str] | tuple[str, ...] = ()) -> Scene:
-    """Load, override and validate a scene from a path or a preset name."""
+def load_scene(source: str, overrides: list[str] | tuple[str, ...] = (), base_dir: str | None = None) -> Scene:
+    """Load, override and validate a scene from a path or a preset name; its relative file paths
+    resolve against ``base_dir`` if given, else the scene file's folder."""
     text, base = read_scene_text(source)
+    if base_dir is not None:
+        base = base_dir
     try:
         raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:

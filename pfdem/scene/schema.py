@@ -192,6 +192,8 @@ class Output:
     every: float = key(0.5e-6, nonnegative(), "s between field frames (0 = last only)")
     history_every: float = key(0.05e-6, nonnegative(), "s between history rows (0 = every step)")
     fields: list[str] = key(factory=lambda: list(FIELDS), check=each_one_of(*FIELDS), doc="fields written")
+    checkpoint_every: float = key(0.0, nonnegative(), "s between checkpoints in OUT/checkpoint.h5, the state "
+                                  "`pfdem run --restart OUT` continues from (0 = none)")
 
 
 @dataclass
