@@ -35,34 +35,60 @@ class FieldWriter:
     """The two grids' datasets in ``fields.h5`` and their XDMF index (module docstring)."""
 
     def __init__(self, out: Path, comm: MPI.Comm, cell_xy: np.ndarray, cell_static: dict, edge_xy: np.ndarray,
-                 edge_static: dict):
+                 edge_static: dict, resume: bool = False):
         """``cell_xy`` (n, 3, 2): reference nodes of the owned cells in output order; ``edge_xy``
-        (m, 2, 2) likewise for the owned cohesive edges (m may be 0 on some ranks or all)."""
+        (m, 2, 2) likewise for the owned cohesive edges (m may be 0 on some ranks or all).
+        ``resume``: the file exists (a restart): opened as it is, the frames restored by
+        :meth:`resume`."""
         self.comm, self.out = comm, out
         self.h5path, self.xdmf = out / "fields.h5", out / "fields.xdmf"
         self.n = len(cell_xy)
         self.start, self.total = offsets(comm, self.n)
         self.has_edges = comm.allreduce(len(edge_xy)) > 0
-        self.f = open_h5(self.h5path, comm)
-        self._rows("bulk/geometry", cell_xy.reshape(-1, 2), 3)
-        self._rows("bulk/topology", (3 * self.start + np.arange(3 * self.n, dtype=np.int32)).reshape(-1, 3), 1)
-        for k, v in cell_static.items():
-            self._rows(f"bulk/{k}", v, 1)
+        if resume:
+            try:
+                self.f = open_h5(self.h5path, comm, "r+")
+            except OSError as exc:
+                from pfdem.errors import SceneError
+
+                raise SceneError(f"--restart {out}: cannot open {self.h5path.name} to continue it ({exc})") from None
+        else:
+            self.f = open_h5(self.h5path, comm)
         if self.has_edges:
             self.m = len(edge_xy)
             self.estart, self.etotal = offsets(comm, self.m)
-            self._rows("cohesive/geometry", edge_xy.reshape(-1, 2), 2, edge=True)
-            self._rows("cohesive/topology", (2 * self.estart + np.arange(2 * self.m, dtype=np.int32)).reshape(-1, 2),
-                       1, edge=True)
-            for k, v in edge_static.items():
-                self._rows(f"cohesive/{k}", v, 1, edge=True)
         self.cell_static = {k: v.dtype for k, v in cell_static.items()}
         self.edge_static = {k: v.dtype for k, v in edge_static.items()}
         self.frames: list[tuple[float, dict, dict, dict]] = []  # time, node, cell and edge fields' (shape, dtype)
         # Each frame's XDMF text per grid, made once: the index is rewritten whole after every
         # frame, and re-making every frame's text each time made a long run's output quadratic.
         self._grid_texts: dict[str, list[bytes]] = {"bulk": [], "cohesive": []}
+        if not resume:
+            self._static(cell_xy, cell_static, edge_xy, edge_static)
+
+    def _static(self, cell_xy: np.ndarray, cell_static: dict, edge_xy: np.ndarray, edge_static: dict) -> None:
+        """The grids' geometry, topology and fields that do not change."""
+        self._rows("bulk/geometry", cell_xy.reshape(-1, 2), 3)
+        self._rows("bulk/topology", (3 * self.start + np.arange(3 * self.n, dtype=np.int32)).reshape(-1, 3), 1)
+        for k, v in cell_static.items():
+            self._rows(f"bulk/{k}", v, 1)
+        if self.has_edges:
+            self._rows("cohesive/geometry", edge_xy.reshape(-1, 2), 2, edge=True)
+            self._rows("cohesive/topology", (2 * self.estart + np.arange(2 * self.m, dtype=np.int32)).reshape(-1, 2),
+                       1, edge=True)
+            for k, v in edge_static.items():
+                self._rows(f"cohesive/{k}", v, 1, edge=True)
         self.f.flush()
+
+    def resume(self) -> None:
+        """After a restart restored ``frames``: the frames a killed run wrote after its checkpoint
+        removed (collective), the XDMF index written for the frames kept."""
+        later = sorted(k for k in self.f.get("frames", {}) if int(k) >= len(self.frames))
+        for k in later:
+            del self.f[f"frames/{k}"]
+        self.f.flush()
+        if self.comm.rank == 0:
+            self._write_xdmf()
 
     def _rows(self, name: str, data: np.ndarray, per: int, edge: bool = False):
         start, total = (self.estart, self.etotal) if edge else (self.start, self.total)
@@ -149,7 +175,7 @@ class Frames(Monitor):
 
     writes = True
 
-    def __init__(self, out: Path, sim: Simulation):
+    def __init__(self, out: Path, sim: Simulation, resume: bool = False):
         m, part, scene = sim.model, sim.part, sim.scene
         self.model, self.fields = m, set(scene.output.fields)
         owned = m.owned_cells[np.argsort(part.cell_id[m.owned_cells])]
@@ -162,8 +188,12 @@ class Frames(Monitor):
         oe = np.flatnonzero(coh.owned)
         self.edges = oe[np.argsort(coh.id[oe])]
         edge_static = {"kind": coh.kind[self.edges].astype(np.int32), "edge_id": coh.id[self.edges].astype(np.int32)}
-        self.writer = FieldWriter(out, sim.comm, part.cell_xy[owned], static, m.X[coh.node_a[self.edges]], edge_static)
+        self.writer = FieldWriter(out, sim.comm, part.cell_xy[owned], static, m.X[coh.node_a[self.edges]], edge_static,
+                                  resume)
         self.schedule = Every(scene.output.every, zero_is_each_step=False)
+
+    def resume(self, state: StepState) -> None:
+        self.writer.resume()
 
     def __call__(self, state: StepState) -> None:
         m, fields, cells = self.model, self.fields, self.cells

@@ -1,6 +1,7 @@
 """The histories of a run: ``gauges.csv``, ``energy.csv`` and ``load.csv``, a row at each history time.
 
-Rank 0 writes them, line-buffered, so that a killed run keeps every row written. The gauges'
+Rank 0 writes them, line-buffered, so that a killed run keeps every row written; a restarted
+run cuts them back to the rows of its checkpoint and appends from there. The gauges'
 rows are gathered to rank 0 (a few numbers per gauge); the energies are one reduction
 (:mod:`pfdem.solver.energy`). The monitor also keeps the figures summary.json reports of
 them: the last energies, the largest balance error and each gauge's peak particle velocity.
@@ -9,6 +10,7 @@ them: the last energies, the largest balance error and each gauge's peak particl
 from __future__ import annotations
 
 import math
+import os
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -30,19 +32,36 @@ class Histories(Monitor):
     gather at each history time (``output.history_every``; 0: every step)."""
 
     writes = True
+    not_checkpointed = ("files",)  # open on rank 0: opened again by resume
 
     def __init__(self, out: Path, sim: Simulation):
         scene, self.comm = sim.scene, sim.comm
         self.gauges = Gauges(scene, sim.model, sim.part, sim.comm)
         self.schedule = Every(scene.output.history_every, zero_is_each_step=True)
+        self.out = out
         self.files = {}
-        if self.comm.rank == 0:
-            for name, header in HEADERS.items():
-                self.files[name] = open(out / f"{name}.csv", "w", buffering=1)
-                self.files[name].write(header + "\n")
+        self.sizes = {}  # rank 0: each file's bytes at the last checkpoint
         self.max_abs_balance = 0.0
         self.last = None  # the energies of the last row
         self.ppv = {g.name: 0.0 for g in scene.gauges}
+
+    def start(self, state: StepState) -> None:
+        if self.comm.rank == 0:
+            for name, header in HEADERS.items():
+                self.files[name] = open(self.out / f"{name}.csv", "w", buffering=1)
+                self.files[name].write(header + "\n")
+        self(state)
+
+    def before_checkpoint(self) -> None:
+        self.sizes = {name: f.tell() for name, f in self.files.items()}
+
+    def resume(self, state: StepState) -> None:
+        """The rows after the checkpoint (a killed run may have written some) cut off; appends."""
+        if self.comm.rank == 0:
+            for name, size in self.sizes.items():
+                path = self.out / f"{name}.csv"
+                os.truncate(path, size)
+                self.files[name] = open(path, "a", buffering=1)
 
     def __call__(self, state: StepState) -> None:
         e = state.energies()

@@ -21,10 +21,11 @@ if TYPE_CHECKING:
     from pfdem.partition import Partition
 
 
-def open_h5(path: Path, comm: MPI.Comm) -> h5py.File:
-    """An h5py file for writing, with the MPI-IO driver when there is more than one rank, and
-    without HDF5's file lock: a reader (h5py, meshio, ParaView) may open it while the run writes
-    it and read the frames flushed so far (with the lock it was refused: "unable to lock file")."""
+def open_h5(path: Path, comm: MPI.Comm, mode: str = "w") -> h5py.File:
+    """An h5py file for writing (``mode`` "w" new, "r+" an existing one), with the MPI-IO driver
+    when there is more than one rank, and without HDF5's file lock: a reader (h5py, meshio,
+    ParaView) may open it while the run writes it and read the frames flushed so far (with the
+    lock it was refused: "unable to lock file")."""
     import h5py
 
     if comm.size > 1:
@@ -32,15 +33,15 @@ def open_h5(path: Path, comm: MPI.Comm) -> h5py.File:
             from pfdem.errors import PfdemError
 
             raise PfdemError("h5py was built without MPI: install the MPI build (Debian: python3-h5py-mpi)")
-        return _unlocked(h5py, path, comm.rank, driver="mpio", comm=comm)
-    return _unlocked(h5py, path, comm.rank)
+        return _unlocked(h5py, path, comm.rank, mode, driver="mpio", comm=comm)
+    return _unlocked(h5py, path, comm.rank, mode)
 
 
-def _unlocked(h5py, path: Path, rank: int, **kw) -> h5py.File:
-    """h5py.File(path, "w", locking=False), or with a one-line warning and the lock where this
+def _unlocked(h5py, path: Path, rank: int, mode: str, **kw) -> h5py.File:
+    """h5py.File(path, mode, locking=False), or with a one-line warning and the lock where this
     h5py (< 3.5) or HDF5 (1.12.0, < 1.10.7) cannot open a file without it."""
     try:
-        return h5py.File(path, "w", locking=False, **kw)
+        return h5py.File(path, mode, locking=False, **kw)
     except (TypeError, ValueError) as exc:
         if "lock" not in str(exc):
             raise
@@ -49,7 +50,7 @@ def _unlocked(h5py, path: Path, rank: int, **kw) -> h5py.File:
 
             print(f"pfdem: warning: this h5py {h5py.version.version} / HDF5 {h5py.version.hdf5_version} locks "
                   f"{path.name} while the run writes it: it can be read once the run has ended", file=sys.stderr)
-        return h5py.File(path, "w", **kw)
+        return h5py.File(path, mode, **kw)
 
 
 def number_type(dtype: np.dtype) -> tuple[str, int]:

@@ -15,7 +15,10 @@ step it asks every monitor whether it is due and calls those that are with a
 - ``start(state)`` at t = 0 (before the first step), ``__call__(state)`` when due,
   ``finish()`` after the last step, ``figures()`` its share of ``summary.json``
   (collective) and ``close()`` at the end, also after an error (files written so far stay
-  readable).
+  readable);
+- ``restartable``: whether a checkpoint (:mod:`pfdem.output.checkpoint`) saves its state, after
+  ``before_checkpoint()``; a restarted run calls ``resume(state)`` at the saved step instead
+  of ``start``, on the restored monitor (or on a new one if it is not restartable).
 
 The monitors of a run in order: the stability check (:mod:`pfdem.solver.stability`), the
 histories and the frames (:mod:`pfdem.output`), progress, and the summary, which asks
@@ -121,10 +124,19 @@ class Monitor:
     #: monitor that watches the clock), else never (it runs at the start and the finish only).
     schedule: Every | None = None
     asked_every_step = False
+    restartable = True
+    #: Whether the integrator hands it the loop's variables after due steps (the checkpoints' ``save``).
+    saves_run = False
 
     def start(self, state: StepState) -> None:
         """At t = 0, before the first step; by default the same as a due step."""
         self(state)
+
+    def before_checkpoint(self) -> None:
+        """Before a checkpoint saves its state (e.g. the sizes of its files)."""
+
+    def resume(self, state: StepState) -> None:
+        """On a restart, at the saved step, after its state was restored (in place of ``start``)."""
 
     def due(self, step: int, t: float, dt: float, last: bool) -> bool:
         """Whether it runs after the step to t (step: the steps taken; last: the run's last). The
@@ -152,20 +164,26 @@ class Progress(Monitor):
 
     reads_fields = False
     asked_every_step = True
+    restartable = False  # it watches the clock of this process
 
     def __init__(self, say: Callable[..., None], t_end: float, interval: float = 2.0):
         self.say, self.t_end, self.interval = say, t_end, interval
         self.t_start = self.last_report = time.perf_counter()
+        self.first_step = 0  # the step it started from (a restart's saved one)
 
     def start(self, state: StepState) -> None:
         self.t_start = self.last_report = time.perf_counter()
+
+    def resume(self, state: StepState) -> None:
+        self.start(state)
+        self.first_step = state.step
 
     def due(self, step: int, t: float, dt: float, last: bool) -> bool:
         return time.perf_counter() - self.last_report > self.interval
 
     def __call__(self, state: StepState) -> None:
         now = time.perf_counter()
-        rate = state.step / (now - self.t_start)
+        rate = (state.step - self.first_step) / (now - self.t_start)
         self.say(f"  t = {state.t * 1e6:8.3f} us ({100 * state.t / self.t_end:5.1f} %), {rate:8.0f} steps/s, "
                  f"ETA {state.steps_left / rate:6.1f} s")
         self.last_report = now
