@@ -73,7 +73,7 @@ class Simulation:
         #: force kernels' share is kept by the model.
         self.clock = self.model.clock
         self.clock.update({k: 0.0 for k in ("drift", "exchange", "active", "search", "contact", "load", "kick",
-                                             "output")})
+                                             "output", "checkpoint")})
         self.contact = Contact(scene, self.model, part, comm)
         #: interfaces.on_failure = "delete": a fully damaged edge is deleted, not handed to contact.
         self.deletes = scene.interfaces.on_failure == "delete"
@@ -109,6 +109,8 @@ class Simulation:
         self.flush_applied = False  # set by run
         self.steps_taken = 0
         self.stepping_time = 0.0
+        #: The time loop's variables of a checkpoint to continue from (pfdem.output.checkpoint.resume), or None.
+        self.resume_loop = None
 
     # ---------------------------------------------------------------- forces
     def forces(self, u: np.ndarray, t: float, volume_ratio: float,
@@ -221,76 +223,50 @@ class Simulation:
         return {"stepping_time_s": self.stepping_time, "steps": self.steps_taken}
 
     def _run(self, monitors: list[Monitor]) -> None:
-        scene, m = self.scene, self.model
-        dt, nsteps = self.dt, self.nsteps
-        g = scene.geometry
-        # 2^-52 of the drilled area per unit: exact integer sums far beyond any hole (kernels.borehole).
-        self.area_unit = math.pi * max(g.inner_radius, 1e-9) ** 2 * 2.0**-52
-        self.area0, _ = self.step_reduction(np.zeros_like(m.X))  # the drilled area (JWL load)
-        u = np.zeros((m.nnodes, 2))
-        if self.f_int is None:  # freed by an earlier fused run
-            self.f_int = np.zeros_like(u)
+        m = self.model
         # u of the previous step on every local node, and u - u_prev: friction's slip, only with friction.
         friction = self.contact.enabled and self.contact.friction > 0
-        self.u_prev = u.copy() if friction else None
-        self.slip = np.zeros_like(u) if friction else None
-        self.w_friction = 0.0  # friction work of the counted contact pairs
-        self.initial_energy = None
         adv = m.advanced
         inv_mass = np.zeros(m.nnodes)
         inv_mass[adv] = 1.0 / m.mass[adv]
         groups = m.groups  # extrinsic edges: the kick takes each node's group acceleration
         if groups is not None:
             inv_mass[adv] = 1.0
-        ratio = 1.0
-        v0 = np.zeros_like(u)
-        if self.initial_velocity is not None:
-            v0[adv] = self.initial_velocity(*m.node_places(adv))
-            if groups is not None:  # a group moves as one: its momentum's velocity
-                v0 *= m.mass[:, None]
-                groups.accelerations(v0)
-                self.exchange.refresh(v0)  # the ghost rows held momenta
-            self.active.sources(np.flatnonzero((v0[m.cell_nodes] != 0).any((1, 2))))
-        if self.contact.on:  # several bodies: contact from the first step
-            self.update_contact(u)
-        f, wall, p, _ = self.forces(u, 0.0, ratio)
-        if groups is not None:
-            groups.accelerations(f)
-        acc = f * inv_mass[:, None]
-        v_half = v0 + 0.5 * dt * acc
-        del acc
         # The fused cell pass (intrinsic mesh, no damping, no body force): bulk, kick and the next
         # drift in one pass over the cells; the contact and wall forces reach it through f_extra.
         fused = self.fuse_cell_pass and m.corners and not m.extrinsic and self.beta == 0 and self.body_force is None
         if fused:
-            self.f_int = f = None  # not formed (memory)
-            has_extra = np.zeros(len(m.cell_nodes), bool)
-            has_extra[m.wall.loaded_cells()] = True
-            extra_version = 0  # no candidate list yet
             hole = np.unique(m.wall.nodes)
-        drifted = False  # u already advanced to this step by the last fused pass
-        w_ext = 0.0
-        w_coh = 0.0  # energy dissipated by damage growth on owned edges
-        w_visc = 0.0  # energy dissipated by viscous damping
         stability, others = monitors[0], monitors[1:]
         # The monitors with a schedule are asked only from the earliest of their next times on.
         timed = [mon for mon in others if mon.schedule is not None]
         asked = [mon for mon in others if mon.schedule is None and mon.asked_every_step]
-        upcoming = min((mon.schedule.threshold(dt) for mon in timed), default=math.inf)
+        saver = next((mon for mon in others if mon.saves_run), None)  # the checkpoints
         # On a continuous mesh an owned cell may have a ghost vertex, whose v the kick does not form.
         ghost_velocities = not m.corners
-        start = StepState(self, 0.0, 0, dt, False, u, v0, w_ext, 0.0, ratio, p, nsteps)
-        for mon in monitors:
-            mon.start(start)
-        del v0, start  # not needed again (memory)
+        if self.resume_loop is None:
+            loop = self._start(monitors, friction, inv_mass, fused)
+        else:  # a restart: the state restored (pfdem.output.checkpoint), the loop's variables saved with it
+            loop, self.resume_loop = self.resume_loop, None
+            state = StepState(self, loop["t"], loop["n"], loop["dt"], False, loop["u"], loop["v_now"], loop["w_ext"],
+                              loop["w_coh"] + loop["w_visc"], loop["ratio"], loop["p"],
+                              loop["seg_steps"] - (loop["n"] - loop["n_seg"]))
+            for mon in monitors:
+                mon.resume(state)
+            del state
+        u, v_half, du, v_now, wall, p, ratio = (loop[k] for k in ("u", "v_half", "du", "v_now", "wall", "p", "ratio"))
+        w_ext, w_coh, w_visc = loop["w_ext"], loop["w_coh"], loop["w_visc"]
+        dt, t_seg, n_seg, seg_steps, n, drifted = (loop[k] for k in ("dt", "t_seg", "n_seg", "seg_steps", "n",
+                                                                      "drifted"))
+        if fused:
+            has_extra, extra_version = loop["has_extra"], loop["extra_version"]
+        elapsed = loop["elapsed"]  # stepping time before this process (a restart's)
+        del loop
+        upcoming = min((mon.schedule.threshold(dt) for mon in timed), default=math.inf)
         t_start = time.perf_counter()
-        du = np.zeros_like(u)
-        v_now = np.zeros_like(u)
         contact = self.contact
         clock = self.clock
         # The steps come in segments of equal dt (one with a fixed step): t = t_seg + (k + 1) dt.
-        t_seg, n_seg, seg_steps = 0.0, 0, nsteps
-        n = 0
         while True:
             t = t_seg + (n - n_seg + 1) * dt
             was_on = contact.on
@@ -388,9 +364,64 @@ class Simulation:
                     dt, seg_steps = changed
                     t_seg, n_seg = t, n
                     upcoming = min((mon.schedule.threshold(dt) for mon in timed), default=math.inf)
-        self.stepping_time = time.perf_counter() - t_start
+            if saver is not None and saver.pending:  # after the step is complete, its size re-estimated too
+                t0 = time.perf_counter()
+                loop = {"u": u, "v_half": v_half, "du": du, "v_now": v_now, "wall": wall, "p": p, "ratio": ratio,
+                        "w_ext": w_ext, "w_coh": w_coh, "w_visc": w_visc, "dt": dt, "t_seg": t_seg, "n_seg": n_seg,
+                        "seg_steps": seg_steps, "n": n, "t": t, "drifted": drifted,
+                        "elapsed": elapsed + t0 - t_start}
+                if fused:
+                    loop.update(has_extra=has_extra, extra_version=extra_version)
+                saver.save(self, loop)
+                del loop
+                clock["checkpoint"] += time.perf_counter() - t0
+        self.stepping_time = elapsed + time.perf_counter() - t_start
         self.steps_taken = n
         self.u, self.v = u, v_now
+
+    def _start(self, monitors: list[Monitor], friction: bool, inv_mass: np.ndarray, fused: bool) -> dict:
+        """The state at t = 0 and the first half step, v_{1/2} = v_0 + dt/2 a_0; the monitors
+        started. Returns the time loop's variables."""
+        scene, m = self.scene, self.model
+        dt, g = self.dt, scene.geometry
+        # 2^-52 of the drilled area per unit: exact integer sums far beyond any hole (kernels.borehole).
+        self.area_unit = math.pi * max(g.inner_radius, 1e-9) ** 2 * 2.0**-52
+        self.area0, _ = self.step_reduction(np.zeros_like(m.X))  # the drilled area (JWL load)
+        u = np.zeros((m.nnodes, 2))
+        if self.f_int is None:  # freed by an earlier fused run
+            self.f_int = np.zeros_like(u)
+        self.u_prev = u.copy() if friction else None
+        self.slip = np.zeros_like(u) if friction else None
+        self.w_friction = 0.0  # friction work of the counted contact pairs
+        self.initial_energy = None
+        adv, groups = m.advanced, m.groups
+        ratio = 1.0
+        v0 = np.zeros_like(u)
+        if self.initial_velocity is not None:
+            v0[adv] = self.initial_velocity(*m.node_places(adv))
+            if groups is not None:  # a group moves as one: its momentum's velocity
+                v0 *= m.mass[:, None]
+                groups.accelerations(v0)
+                self.exchange.refresh(v0)  # the ghost rows held momenta
+            self.active.sources(np.flatnonzero((v0[m.cell_nodes] != 0).any((1, 2))))
+        if self.contact.on:  # several bodies: contact from the first step
+            self.update_contact(u)
+        f, wall, p, _ = self.forces(u, 0.0, ratio)
+        if groups is not None:
+            groups.accelerations(f)
+        v_half = v0 + 0.5 * dt * (f * inv_mass[:, None])
+        loop = {"u": u, "v_half": v_half, "du": np.zeros_like(u), "v_now": np.zeros_like(u), "wall": wall, "p": p,
+                "ratio": ratio, "w_ext": 0.0, "w_coh": 0.0, "w_visc": 0.0, "dt": dt, "t_seg": 0.0, "n_seg": 0,
+                "seg_steps": self.nsteps, "n": 0, "t": 0.0, "drifted": False, "elapsed": 0.0}
+        if fused:
+            self.f_int = None  # not formed (memory)
+            has_extra = np.zeros(len(m.cell_nodes), bool)
+            has_extra[m.wall.loaded_cells()] = True
+            loop.update(has_extra=has_extra, extra_version=0)  # no candidate list yet
+        start = StepState(self, 0.0, 0, dt, False, u, v0, 0.0, 0.0, ratio, p, self.nsteps)
+        for mon in monitors:
+            mon.start(start)
+        return loop
 
     def cut_anywhere(self) -> bool:
         """Extrinsic edges: whether any rank cut an edge since the step was last re-estimated (a
