@@ -35,19 +35,25 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--version", action="version", version=f"pfdem {__version__}")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
 
-    def scene_command(name: str, help_text: str, output: bool):
+    def scene_command(name: str, help_text: str, output: bool, restart: bool = False):
         c = sub.add_parser(name, help=help_text)
-        c.add_argument("scene", help="scene file (.toml) or preset name")
+        c.add_argument("scene", nargs="?" if restart else None,
+                       help="scene file (.toml) or preset name" + (" (with --restart: OUT/scene.toml if left out)"
+                                                                    if restart else ""))
         c.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                        help="override one scene value, e.g. --set geometry.h_inner=0.4e-3 (repeatable)")
         c.add_argument("-q", "--quiet", action="store_true", help="print only errors")
         if output:
-            c.add_argument("-o", "--output", required=True, metavar="OUT", help="output folder")
+            c.add_argument("-o", "--output", required=not restart, metavar="OUT", help="output folder")
+        if restart:
+            c.add_argument("--restart", metavar="OUT", help="continue the run in OUT from its last checkpoint "
+                           "(output.checkpoint_every); same scene, pfdem version and rank count")
         return c
 
     scene_command("scene", "print the fully resolved scene as TOML", output=False)
     mesh = scene_command("mesh", "build and partition the mesh; write OUT/mesh.xdmf", output=True)
-    run = scene_command("run", "run one simulation; write the fields, histories and summary to OUT", output=True)
+    run = scene_command("run", "run one simulation; write the fields, histories and summary to OUT", output=True,
+                        restart=True)
     run.epilog = "exit status 3: the simulation became numerically unstable"
     for c in (mesh, run):
         c.add_argument("--partitioner", default="metis", choices=PARTITIONERS,
@@ -153,12 +159,17 @@ def cmd_scene(args: argparse.Namespace, petsc_args: list[str]) -> int:
     return 0
 
 
-def prepare(args: argparse.Namespace, petsc_args: list[str]) -> tuple:
-    """Scene, communicator, mesh (rank 0) and its distribution: what mesh and run share."""
+def prepare(args: argparse.Namespace, petsc_args: list[str], base_dir: str | None = None,
+            before_mesh: Callable | None = None) -> tuple:
+    """Scene, communicator, mesh (rank 0) and its distribution: what mesh and run share.
+    ``base_dir``: where the scene's relative paths start (default: its folder);
+    ``before_mesh(scene, comm)``: a check before anything is built."""
     from pfdem.scene import load_scene, warnings
 
-    scene = load_scene(args.scene, args.overrides)
+    scene = load_scene(args.scene, args.overrides, base_dir)
     comm = init_petsc(petsc_args)
+    if before_mesh is not None:
+        before_mesh(scene, comm)
     if comm.rank == 0 and not args.quiet:
         for w in warnings(scene):
             print(f"pfdem: warning: {w}", file=sys.stderr)
@@ -210,16 +221,25 @@ def cmd_mesh(args: argparse.Namespace, petsc_args: list[str]) -> int:
 
 
 def cmd_run(args: argparse.Namespace, petsc_args: list[str]) -> int:
-    from pfdem.output import run_monitors, write_scene
+    from pfdem.output import checkpoint, run_monitors, write_scene
     from pfdem.output.summary import mesh_figures
     from pfdem.solver.stepper import Simulation
 
     t0 = time.perf_counter()
-    scene, comm, mesh, part, t_mesh, t_part = prepare(args, petsc_args)
+    out, saved, base_dir = restart_folder(args)
+    stamp = None
+
+    def stamped(scene, comm):  # before meshing: a refused restart builds and writes nothing
+        nonlocal stamp
+        stamp = checkpoint.stamp_for(scene, comm.size, args.partitioner)
+        if saved is not None:
+            checkpoint.check(saved, stamp, out)
+
+    scene, comm, mesh, part, t_mesh, t_part = prepare(args, petsc_args, base_dir, stamped)
     say = speaker(args.quiet, comm)
-    out = Path(args.output)
     sim = Simulation(scene, part, comm)  # refuses a run over solver.max_steps: nothing written yet
-    write_scene(out, scene, comm)
+    if saved is None:
+        write_scene(out, scene, comm)
     say(f"pfdem {__version__}: scene '{scene.name}' on {comm.size} rank(s): "
         f"{comm.allreduce(len(sim.model.owned_cells))} cells, dt = {sim.dt:.4g} s "
         f"(stable estimate {sim.dt_stable:.4g} s, cfl {scene.solver.cfl}), {sim.nsteps} steps to {scene.t_end:.4g} s"
@@ -227,7 +247,11 @@ def cmd_run(args: argparse.Namespace, petsc_args: list[str]) -> int:
     if sim.raised_edges:
         say(f"  {sim.raised_edges} cohesive edges use a penalty raised to K = t0^2 / G_min so that softening "
             "is possible")
-    monitors = run_monitors(out, sim, say, mesh_figures(mesh, sim.model.corners) if comm.rank == 0 else None, t0)
+    monitors = run_monitors(out, sim, say, mesh_figures(mesh, sim.model.corners) if comm.rank == 0 else None, t0,
+                            stamp, resume=saved is not None)
+    if saved is not None:
+        checkpoint.resume(out, sim, monitors)
+        say(f"  restarted from the checkpoint at t = {saved.t:.6g} s, step {saved.step}")
     timing = sim.run(monitors)
     summary = monitors[-1].written
     if comm.rank != 0:
@@ -237,6 +261,27 @@ def cmd_run(args: argparse.Namespace, petsc_args: list[str]) -> int:
         f"max |balance error| {summary['energy']['max_abs_balance_error']:.2e}")
     say(f"  wrote {out / 'fields.xdmf'} (open in ParaView), gauges.csv, energy.csv, load.csv, summary.json")
     return 0
+
+
+def restart_folder(args: argparse.Namespace) -> tuple[Path, object, str | None]:
+    """``pfdem run``'s output folder, the stamp of the checkpoint it restarts from (None for a new
+    run) and the folder the scene's relative paths start from (the first run's, when the scene is
+    OUT/scene.toml). Refuses a command line that names no scene or two folders (exit 2)."""
+    if args.restart is None:
+        if args.scene is None:
+            raise SceneError("pfdem run: a scene is needed (a .toml file or a preset name), or --restart OUT")
+        return Path(args.output), None, None
+    from pfdem.output import checkpoint
+
+    out = Path(args.restart)
+    if args.output is not None and Path(args.output).resolve() != out.resolve():
+        raise SceneError(f"pfdem run: -o {args.output} and --restart {args.restart} name two folders: a restart "
+                         "continues the run in its own folder")
+    saved = checkpoint.read_stamp(out)
+    if args.scene is not None:
+        return out, saved, None
+    args.scene = str(out / "scene.toml")
+    return out, saved, saved.base_dir
 
 
 def cmd_sweep(args: argparse.Namespace, petsc_args: list[str]) -> int:

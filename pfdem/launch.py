@@ -25,10 +25,11 @@ PFDEM = (sys.executable, "-m", "pfdem")
 
 
 def command(verb: str, scene: str, out: Path, sets: Sequence[str] = (), ranks: int = 1, quiet: bool = True,
-            launcher: Sequence[str] = PFDEM) -> list[str]:
-    """``pfdem VERB SCENE -o OUT [-q] --set S ...``, under ``mpirun -n ranks`` for ranks > 1;
-    ``launcher`` replaces ``python -m pfdem`` (e.g. ``python -c PROGRAM ARG``)."""
-    cmd = [*launcher, verb, scene, "-o", str(out)] + (["-q"] if quiet else [])
+            launcher: Sequence[str] = PFDEM, restart: bool = False) -> list[str]:
+    """``pfdem VERB SCENE -o OUT [--restart OUT] [-q] --set S ...``, under ``mpirun -n ranks`` for
+    ranks > 1; ``launcher`` replaces ``python -m pfdem`` (e.g. ``python -c PROGRAM ARG``)."""
+    cmd = [*launcher, verb, scene, "-o", str(out)] + (["--restart", str(out)] if restart else []) + \
+        (["-q"] if quiet else [])
     for s in sets:
         cmd += ["--set", s]
     return ["mpirun", "-n", str(ranks), *cmd] if ranks > 1 else cmd
@@ -60,10 +61,10 @@ def clean_environment() -> dict:
 
 
 def run(scene: str, out: Path, sets: Sequence[str] = (), ranks: int = 1, verb: str = "run", quiet: bool = True,
-        launcher: Sequence[str] = PFDEM, prefix: Sequence[str] = ()) -> Outcome:
-    """Run ``pfdem VERB`` to the end (``prefix``: a command to run it under, e.g. /usr/bin/time) and
-    collect its :class:`Outcome`."""
-    cmd = [*prefix, *command(verb, scene, out, sets, ranks, quiet, launcher)]
+        launcher: Sequence[str] = PFDEM, prefix: Sequence[str] = (), restart: bool = False) -> Outcome:
+    """Run ``pfdem VERB`` to the end (``prefix``: a command to run it under, e.g. /usr/bin/time;
+    ``restart``: continue OUT from its checkpoint) and collect its :class:`Outcome`."""
+    cmd = [*prefix, *command(verb, scene, out, sets, ranks, quiet, launcher, restart)]
     t0 = time.perf_counter()
     r = subprocess.run(cmd, capture_output=True, text=True, env=clean_environment())
     wall = time.perf_counter() - t0

@@ -180,7 +180,7 @@ def test_summary_splits_the_time_loop_by_phase(runs):
         s = json.loads((runs[ranks] / "summary.json").read_text())
         timing = s["timing"]
         assert set(timing) == {"bulk", "cohesive", "search", "contact", "load", "exchange", "active", "drift", "kick",
-                               "output", "other"}
+                               "output", "checkpoint", "other"}
         assert all(v >= 0 for v in timing.values())
         assert timing["bulk"] > 0 and timing["cohesive"] > 0
         total = sum(v for k, v in timing.items() if k != "other")
