@@ -168,13 +168,12 @@ class CohesiveEdges:
         K_c = contact.stiffness_factor E / L (a shallow overlap along the edge as contact sees it,
         a spring of about stiffness_factor E; none without contact); sigma_c, d_c and t0 set at
         insertion; d_max per point."""
-        from pfdem.solver.contact import contact_applies
-
         self.in_kernel = np.zeros(0, np.int64)
         self.intact = np.arange(self.count, dtype=np.int64)  # welded edges, in storage order
         strengths = self.law_table[self.law]
         self.beta = strengths[:, 1] / strengths[:, 0]
-        factor = scene.contact.stiffness_factor if contact_applies(scene) else 0.0
+        # Extrinsic edges make fragments, so contact applies whenever its model is on.
+        factor = scene.contact.stiffness_factor if scene.contact.model == "penalty" else 0.0
         self.kc = factor * np.minimum(e_a, e_b) / np.maximum(self.length, 1e-300)
         # The springs the step bound sees: the compression, and with friction its stick spring.
         self.stiffness = np.stack([self.kc, self.kc if scene.contact.friction > 0 else np.zeros(self.count)], axis=1)

@@ -20,7 +20,7 @@ if TYPE_CHECKING:
     from petsc4py import PETSc
 
     from pfdem.parallel import PointForest
-    from pfdem.solver.model import Model
+    from pfdem.partition import Partition
 
 
 def value_star_forest(points: PointForest, comm: MPI.Comm, start: int, end: int,
@@ -51,21 +51,22 @@ def value_star_forest(points: PointForest, comm: MPI.Comm, start: int, end: int,
 
 
 class GhostExchange:
-    """Refreshes the ghost rows of a (nnodes, 2) array owned by a :class:`~pfdem.solver.model.Model`."""
+    """Refreshes the ghost rows of a (nnodes, 2) array of node values on ``part``: one node per
+    vertex, or with ``corners`` one per cell corner (three per cell, in cell order)."""
 
-    def __init__(self, model: Model, comm: MPI.Comm):
+    def __init__(self, part: Partition, corners: bool, nnodes: int, comm: MPI.Comm):
         self.comm = comm
         self.active = comm.size > 1
         if not self.active:
             return
-        dm = model.part.dm
-        if model.corners:
+        dm = part.dm
+        if corners:
             (start, end), per_point = dm.getHeightStratum(0), 6
         else:
             (start, end), per_point = dm.getDepthStratum(0), 2
-        if per_point * (end - start) != 2 * model.nnodes:
+        if per_point * (end - start) != 2 * nnodes:
             raise RuntimeError("the node values do not match the mesh's points")
-        self.sf, self.ghost_values = value_star_forest(model.part.points, comm, start, end, per_point)
+        self.sf, self.ghost_values = value_star_forest(part.points, comm, start, end, per_point)
         from mpi4py import MPI
 
         self.double, self.replace = MPI.DOUBLE, MPI.REPLACE

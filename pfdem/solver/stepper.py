@@ -84,7 +84,7 @@ class Simulation:
         self.active = ActiveSet(self.model, part, scene.solver.active_set and body_acceleration is None
                                 and not self.model.extrinsic)
         self.active.sources(self.model.wall.loaded_cells())
-        self.exchange = GhostExchange(self.model, comm)
+        self.exchange = GhostExchange(part, self.model.corners, self.model.nnodes, comm)
         if self.model.groups is not None:
             self.model.groups.exchange = self.exchange
         self.load = make_load(scene.explosive, scene.base_dir)
