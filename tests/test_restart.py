@@ -37,7 +37,9 @@ def run_killed_after_a_checkpoint(out, args, ranks):
     cmd = [sys.executable, "-m", "pfdem", "run", "paper-baseline", "-o", str(out), *args]
     if ranks > 1:
         cmd = ["mpirun", "-n", str(ranks), *cmd]
-    p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, start_new_session=True)
+    # os.environ, not the C environment: an MPI initialised in this process has changed that one.
+    p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, start_new_session=True,
+                         env=os.environ.copy())
     deadline = time.monotonic() + 300
     while not (out / "checkpoint.h5").exists():
         assert p.poll() is None, p.stderr.read().decode()

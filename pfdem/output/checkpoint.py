@@ -89,7 +89,7 @@ class Capture:
         self.blocks: list[np.ndarray] = []  # the saved memory blocks, as uint8
         self.block_of: dict[int, int] = {}
 
-    def _seen(self, obj) -> tuple | int:
+    def _seen(self, obj: object) -> tuple | int:
         key = id(obj)
         if key in self.memo:
             return ("r", self.memo[key])
@@ -111,7 +111,7 @@ class Capture:
         offset = a.__array_interface__["data"][0] - base.__array_interface__["data"][0]
         return ("a", self.block_of[id(base)], offset, a.shape, a.strides, a.dtype.str)
 
-    def value(self, x) -> object:
+    def value(self, x: object) -> object:
         if x is None or isinstance(x, (bool, int, float, complex, str, bytes)):
             return x
         if isinstance(x, np.ndarray):
@@ -136,7 +136,7 @@ class Capture:
             return ("o", seen, type(x).__module__, type(x).__qualname__, self._attributes(x))
         return _KEEP
 
-    def _attributes(self, obj) -> dict:
+    def _attributes(self, obj: object) -> dict:
         """Every attribute but those its class names in ``not_checkpointed`` (e.g. open files the
         object opens again in its own ``resume``)."""
         names = list(getattr(obj, "__dict__", {}))
@@ -153,7 +153,7 @@ class Restore:
         self.blocks, self.modules = blocks, modules
         self.made: dict[int, object] = {}
 
-    def value(self, enc, fresh=_MISSING):
+    def value(self, enc: object, fresh: object = _MISSING) -> object:
         """The object ``enc`` describes, written into ``fresh`` (what the new run has there) where
         it can be."""
         if not isinstance(enc, tuple):
@@ -209,7 +209,7 @@ class Restore:
             return obj
         raise ValueError(f"unknown checkpoint entry {tag!r}")
 
-    def _array(self, enc) -> np.ndarray:
+    def _array(self, enc: tuple) -> np.ndarray:
         _, block, offset, shape, strides, dtype = enc
         return np.ndarray(shape, np.dtype(dtype), buffer=self.blocks[block], offset=offset, strides=strides)
 
@@ -226,7 +226,7 @@ def _class(module: str, qualname: str, modules: tuple[str, ...]) -> type:
 class _PlainUnpickler(pickle.Unpickler):
     """Loads built-in values only: a checkpoint names no class to import."""
 
-    def find_class(self, module: str, name: str):
+    def find_class(self, module: str, name: str) -> type:
         raise pickle.UnpicklingError(f"a checkpoint holds plain values only, not {module}.{name}")
 
 
@@ -336,7 +336,7 @@ def read(out: Path, comm: MPI.Comm) -> tuple[object, list[np.ndarray]]:
     return tree, blocks
 
 
-def restore(tree, blocks: list[np.ndarray], root: dict, modules: tuple[str, ...] = STATE_MODULES) -> dict:
+def restore(tree: object, blocks: list[np.ndarray], root: dict, modules: tuple[str, ...] = STATE_MODULES) -> dict:
     """Writes the saved state into ``root``'s objects (module docstring); returns the restored root."""
     return Restore(blocks, modules).value(tree, root)
 

@@ -37,7 +37,7 @@ def open_h5(path: Path, comm: MPI.Comm, mode: str = "w") -> h5py.File:
     return _unlocked(h5py, path, comm.rank, mode)
 
 
-def _unlocked(h5py, path: Path, rank: int, mode: str, **kw) -> h5py.File:
+def _unlocked(h5py, path: Path, rank: int, mode: str = "w", **kw) -> h5py.File:
     """h5py.File(path, mode, locking=False), or with a one-line warning and the lock where this
     h5py (< 3.5) or HDF5 (1.12.0, < 1.10.7) cannot open a file without it."""
     try:
