@@ -91,27 +91,33 @@ def test_each_xdmf_attribute_declares_its_arrays_number_type(tmp_path):
 def test_the_frames_written_so_far_can_be_read_while_the_run_writes(tmp_path, ranks):
     """A run is watched as it goes: while it writes, fields.h5 opens in h5py and fields.xdmf in
     meshio (ParaView's way in: the XDMF index, then the HDF5 file), and the frames flushed so far
-    read back whole; then the run finishes untroubled, with every frame."""
+    read back whole; then the run finishes untroubled, with every frame. A reader that opens the
+    file in the instant a frame is being written may be told that it is truncated (HDF5 without
+    SWMR, which parallel HDF5 lacks, promises no more): it opens again a moment later."""
     out = tmp_path / "out"
     cmd = [sys.executable, "-m", "pfdem", "run", "paper-baseline", "-o", str(out), "-q", "--set", "t_end=12e-6",
            "--set", "output.every=0.25e-6", "--set", "geometry.h_outer=1.2e-3"]
     if ranks > 1:
         cmd = ["mpirun", "-n", str(ranks), *cmd]
     run = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=os.environ.copy())
-    seen = []
+    seen, refused = [], []
     try:
         deadline = time.monotonic() + 300
         while run.poll() is None and time.monotonic() < deadline:
             if (out / "fields.xdmf").exists():
-                with h5py.File(out / "fields.h5", "r") as f:
-                    frames = sorted(f["frames"]) if "frames" in f else []
-                    if len(frames) >= 2:
-                        stress = f[f"frames/{frames[1]}/stress"][:]
-                        seen.append((len(frames), stress.shape, bool(np.isfinite(stress).all())))
-                with meshio.xdmf.TimeSeriesReader(str(out / "fields.xdmf")) as reader:
-                    reader.read_points_cells()
-                    _, point_data, _ = reader.read_data(0)
-                    assert np.isfinite(point_data["displacement"]).all()
+                try:
+                    with h5py.File(out / "fields.h5", "r") as f:
+                        frames = sorted(f["frames"]) if "frames" in f else []
+                        if len(frames) >= 2:
+                            stress = f[f"frames/{frames[1]}/stress"][:]
+                            seen.append((len(frames), stress.shape, bool(np.isfinite(stress).all())))
+                    with meshio.xdmf.TimeSeriesReader(str(out / "fields.xdmf")) as reader:
+                        reader.read_points_cells()
+                        _, point_data, _ = reader.read_data(0)
+                        assert np.isfinite(point_data["displacement"]).all()
+                except OSError as exc:  # opened while a frame was being written
+                    assert "truncated" in str(exc) or "unable to open" in str(exc).lower(), exc
+                    refused.append(str(exc))
                 if len(seen) >= 2:
                     break
             time.sleep(0.2)
