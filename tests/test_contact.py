@@ -133,7 +133,7 @@ def test_spinning_fragment_keeps_no_spurious_stress_energy_or_angular_momentum(t
         r = m.X + u - c
         ang = (m.mass * (r[:, 0] * v[:, 1] - r[:, 1] * v[:, 0])).sum()
         e = state.energies()
-        stress = m.bulk_state(u, m.owned_cells)[2]
+        stress = m.cell_stress(u, m.owned_cells)
         record.append((state.t, ang, e.held, np.abs(stress).max(), e.dissipated))
 
     scene = block_scene((0.3e-3, 0.6e-3), 2 * np.pi / omega, ["output.history_every=1e-6"])

@@ -14,6 +14,7 @@ from pfdem.laws.elasticity import (
     cst_strain,
     lame,
     plane_strain_stress,
+    rotate_stress,
     strain_energy,
 )
 from pfdem.solver.edges import cohesive_slots
@@ -64,6 +65,29 @@ def test_corotational_kernel_is_the_small_strain_cst_for_small_motion_and_blind_
     strain, _ = corotational_strain(grad, x_rot[nodes])
     small, _ = corotational_strain(grad, (X + u)[nodes])
     assert np.allclose(strain, small, rtol=1e-9, atol=1e-15)
+
+
+def test_the_stress_kernel_is_hookes_law_of_the_numpy_strain_turned_to_x_y():
+    """The gauges' and frames' stress: s = D e for the small strain; R D e' R^T for the
+    co-rotational strain e' and rotation R, also after a large rigid rotation (which turns
+    the stress with it)."""
+    xy, rng = random_triangles(40, 7)
+    X = xy.reshape(-1, 2)
+    area, grad = cst_gradients(xy)
+    lam, mu = lame(np.full(40, 60e9), np.full(40, 0.25))
+    nodes = np.arange(120).reshape(40, 3)
+    cells = np.arange(40)[::-1].copy()  # any order: row k is cell cells[k]
+    u = rng.normal(size=(120, 2)) * 1e-4
+    small = plane_strain_stress(cst_strain(grad, u[nodes]), lam, mu)[cells]
+    assert np.allclose(bulk.cell_stresses(u, nodes, cells, grad, lam, mu, False), small, rtol=1e-12,
+                       atol=1e-12 * np.abs(small).max())
+    for angle in (0.0, 2.0):
+        rot = np.array([[np.cos(angle), -np.sin(angle)], [np.sin(angle), np.cos(angle)]])
+        x = (X + u) @ rot.T
+        strain, theta = corotational_strain(grad, x[nodes])
+        expected = rotate_stress(plane_strain_stress(strain, lam, mu), theta)[cells]
+        got = bulk.cell_stresses(x - X, nodes, cells, grad, lam, mu, True)
+        assert np.allclose(got, expected, rtol=1e-9, atol=1e-9 * np.abs(expected).max())
 
 
 def test_spinning_triangle_keeps_zero_stress_energy_and_angular_momentum():
@@ -506,3 +530,23 @@ def test_the_hole_area_sums_exactly_however_far_the_wall_is_blown():
         h1, l1 = hole_area_units(np.zeros_like(x), x, wall, part, 0.0, 0.0, unit)
         h2, l2 = hole_area_units(np.zeros_like(x), x, wall, ~part, 0.0, 0.0, unit)
         assert (int(h1) + int(h2)) * 2**32 + int(l1) + int(l2) == int(hi) * 2**32 + int(lo)
+
+
+def test_the_finite_check_finds_a_nan_or_an_infinity_in_u_or_v_of_a_listed_node():
+    u, v = np.zeros((6, 2)), np.ones((6, 2))
+    nodes = np.array([0, 2, 4])
+    assert integrate.all_finite(nodes, u, v)
+    for arr, value in ((u, np.nan), (v, np.inf), (v, -np.inf)):
+        arr[4, 1] = value
+        assert not integrate.all_finite(nodes, u, v)
+        arr[4, 1] = 0.0
+    u[5, 0] = np.nan  # not a listed node
+    assert integrate.all_finite(nodes, u, v)
+
+
+def test_the_kinetic_energy_kernel_is_half_m_v_squared_over_the_listed_nodes():
+    rng = np.random.default_rng(2)
+    mass, v = rng.random(8), rng.normal(size=(8, 2))
+    nodes = np.array([7, 1, 3])
+    expected = 0.5 * np.sum(mass[nodes, None] * v[nodes] ** 2)
+    assert integrate.kinetic_energy(nodes, mass, v) == pytest.approx(expected, rel=1e-14)

@@ -41,6 +41,12 @@ CASES["200k-fracture"] = ["geometry.h_inner=0.06e-3", "geometry.h_outer=0.06e-3"
 # and the 200k ring through the first 4 us of the blast.
 CASES["paper-extrinsic"] = CASES["paper"] + ["interfaces.model='extrinsic'"]
 CASES["200k-fracture-extrinsic"] = CASES["200k-fracture"] + ["interfaces.model='extrinsic'"]
+# The elastic ring of about 1,300 cells (homogeneous, no cohesive edges, the pulse load) for
+# 60 us with a history row every step, as the accuracy benchmark's ring writes them: what a
+# small scene pays per step around its kernels.
+CASES["elastic-ring"] = ["microstructure.kind='homogeneous'", "interfaces.model='none'", "explosive.load='pulse'",
+                         "geometry.h_inner=0.75e-3", "geometry.h_outer=0.75e-3", "t_end=60e-6", "output.every=0",
+                         "output.history_every=0.02e-6"]
 # The first microsecond of the paper baseline: a quick check that the benchmark runs.
 CASES["paper-1us"] = ["t_end=1e-6"]
 # The paper baseline until it has shattered (contact on, the list rebuilt and extended): a run that

@@ -6,13 +6,16 @@ Cases (pfdem.bench.solver.CASES): ``paper``, the paper baseline to 32 us (wall t
 meshing); ``paper-nocontact``; ``200k``, the ring at h = 0.06 mm (about 200,000 cells, intrinsic
 cohesive edges everywhere) for 0.2 us; ``200k-fracture``, the same ring through the first 4 us
 of the blast, with fracture and contact; ``paper-extrinsic`` and ``200k-fracture-extrinsic``, the
-same with extrinsic edges (``interfaces.model = "extrinsic"``). Each case and rank count runs ``--repeat`` times; the
-table gives medians. A warm-up run comes first (the paper baseline to 6 us, serial), so that no
-timed run includes numba compiling the kernels: in a fresh checkout that run compiles and
-caches them, and its wall time is reported as the cold start.
+same with extrinsic edges (``interfaces.model = "extrinsic"``); ``elastic-ring``, the elastic ring of
+about 1,300 cells for 60 us with a history row every step (the cost per step of a small scene).
+Each case and rank count runs ``--repeat`` times; the table gives medians. A warm-up run comes
+first (the paper baseline to 6 us, serial), so that no timed run includes numba compiling the
+kernels: in a fresh checkout that run compiles and caches them, and its wall time is reported
+as the cold start.
 
-Per row: cells, steps, the median stepping time and cell-steps per second (per core: divided
-by the ranks; also counting only the cell passes the active set computed), the wall time, the
+Per row: cells, steps, the median stepping time (and per step) and cell-steps per second (per
+core: divided by the ranks; also counting only the cell passes the active set computed), the
+wall time, the
 median seconds per phase of the loop (bulk and cohesive force kernels, contact search (masks,
 staleness check, rebuilds) and contact forces, load with the borehole-area reduction, ghost
 exchange, the active set's update, drift,
@@ -100,6 +103,7 @@ def run(out: Path, cases: Sequence[str], ranks_list: Sequence[int], repeat: int 
 
             row = {"case": case, "ranks": ranks, "runs": repeat, "cells": rows[0]["cells"], "steps": rows[0]["steps"],
                    "stepping_s": med("stepping"), "wall_s": med("wall"),
+                   "ms_per_step": 1e3 * med("stepping") / rows[0]["steps"],
                    "cell_steps_per_s": rows[0]["cells"] * rows[0]["steps"] / med("stepping"),
                    "peak_memory_mb": med("peak_memory_mb"), "skipped_fraction": rows[0]["skipped"]}
             row["cell_steps_per_s_per_core"] = row["cell_steps_per_s"] / ranks
@@ -115,7 +119,8 @@ def run(out: Path, cases: Sequence[str], ranks_list: Sequence[int], repeat: int 
             row["fraction_of_roofline"] = (row["computed_cell_steps_per_s_per_core"]
                                            / row["roofline_cell_steps_per_s_per_core"])
             summary.append(row)
-            say(f"  {case} on {ranks}: {row['stepping_s']:.2f} s stepping, {row['wall_s']:.2f} s wall, "
+            say(f"  {case} on {ranks}: {row['stepping_s']:.2f} s stepping ({row['ms_per_step']:.3f} ms per step), "
+                f"{row['wall_s']:.2f} s wall, "
                 f"{row['cell_steps_per_s_per_core']:.3g} cell-steps/s per core "
                 f"({row['computed_cell_steps_per_s_per_core']:.3g} computed, {100 * row['fraction_of_roofline']:.0f} % "
                 f"of the roofline), {row['peak_memory_mb']:.0f} MB; "

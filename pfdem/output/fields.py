@@ -204,7 +204,7 @@ class Frames(Monitor):
         if "velocity" in fields:
             node_f["velocity"] = v[self.nodes]
         if fields & {"stress", "von_mises"}:
-            _, _, stress = m.bulk_state(u, cells)
+            stress = m.cell_stress(u, cells)
             if "stress" in fields:
                 cell_f["stress"] = stress
             if "von_mises" in fields:

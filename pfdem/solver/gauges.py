@@ -49,6 +49,7 @@ class Gauges:
                                  collective=True)
             if len(hit) and serial == best:
                 self.held.append((gauge, cells[hit[0]], lam[hit[0]]))
+        self.cells = np.array([k for _, k, _ in self.held], np.int64)  # their cells, for one stress call
 
     def rows(self, u: np.ndarray, v: np.ndarray) -> list[tuple]:
         """(name, x, y, ux, uy, vx, vy, sxx, syy, sxy, srr, stt) of every gauge in scene order, on
@@ -56,10 +57,10 @@ class Gauges:
         rows = []
         cx, cy = self.scene.geometry.center
         m = self.model
-        for gauge, k, lam in self.held:
+        stresses = m.cell_stress(u, self.cells)
+        for (gauge, k, lam), s in zip(self.held, stresses):
             nodes = m.cell_nodes[k]
             uu, vv = lam @ u[nodes], lam @ v[nodes]
-            s = m.bulk_state(u, np.array([k]))[2][0]
             th = math.atan2(gauge.position[1] - cy, gauge.position[0] - cx)
             c, sn = math.cos(th), math.sin(th)
             srr = s[0] * c * c + s[1] * sn * sn + 2 * s[2] * sn * c

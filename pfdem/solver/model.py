@@ -31,14 +31,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from pfdem.laws.elasticity import (
-    corotational_strain,
-    cst_gradients,
-    cst_strain,
-    lame,
-    plane_strain_stress,
-    rotate_stress,
-)
+from pfdem.laws.elasticity import cst_gradients, lame
 from pfdem.solver.borehole import BoreholeWall
 from pfdem.solver.computed import ComputeSet
 from pfdem.solver.edges import CohesiveEdges
@@ -187,20 +180,13 @@ class Model:
 
     def kinetic_energy(self, v: np.ndarray) -> float:
         """K = 1/2 sum m v^2 over the advanced nodes, J/m."""
-        adv = self.advanced
-        return 0.5 * float(np.sum(self.mass[adv, None] * v[adv] ** 2))
+        return integrate.kinetic_energy(self.advanced, self.mass, v)
 
-    def bulk_state(self, u: np.ndarray, cells: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Strain, stress in the element frame and stress in x-y of the given cells
-        (numpy: for energies, gauges and frames when due)."""
-        nodes = self.cell_nodes[cells]
-        if not self.corotational:
-            strain = cst_strain(self.grad[cells], u[nodes])
-            stress = plane_strain_stress(strain, self.lam[cells], self.mu[cells])
-            return strain, stress, stress
-        strain, theta = corotational_strain(self.grad[cells], self.X[nodes] + u[nodes])
-        local = plane_strain_stress(strain, self.lam[cells], self.mu[cells])
-        return strain, local, rotate_stress(local, theta)
+    def cell_stress(self, u: np.ndarray, cells: np.ndarray) -> np.ndarray:
+        """The x-y stress [s_xx, s_yy, s_xy] of the given cells (the gauges', the frames'), as
+        the cell pass has it (:func:`pfdem.solver.kernels.bulk.cell_stresses`)."""
+        return bulk.cell_stresses(u, self.cell_nodes, np.asarray(cells, np.int64), self.grad, self.lam, self.mu,
+                                  self.corotational)
 
     def node_places(self, nodes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Reference positions of the nodes and the centroids of their cells (for a vertex node

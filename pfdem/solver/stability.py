@@ -18,6 +18,7 @@ from mpi4py import MPI
 
 from pfdem.errors import InstabilityError
 from pfdem.solver.contact import PartitionContactError
+from pfdem.solver.kernels import integrate
 from pfdem.solver.monitors import Monitor, Run, StepState
 
 #: The run counts as unstable when K + U + C exceeds the external work by this factor (plus a floor).
@@ -53,7 +54,7 @@ class Stability(Monitor):
     def __call__(self, state: StepState) -> None:
         sim = self.sim
         m, comm = sim.model, sim.comm
-        local_bad = not (np.isfinite(state.u[m.advanced]).all() and np.isfinite(state.v[m.advanced]).all())
+        local_bad = not integrate.all_finite(m.advanced, state.u, state.v)
         flags = np.array([local_bad, sim.contact.unmirrored], np.int64)
         if comm.size > 1:
             local_flags, flags = flags, np.empty_like(flags)

@@ -88,6 +88,24 @@ def resisting(a: float, p00: float, p01: float, p10: float, p11: float, g: np.nd
 
 
 @njit(**FAST)
+def cell_stresses(u: np.ndarray, cell_nodes: np.ndarray, cells: np.ndarray, grad: np.ndarray, lam: np.ndarray,
+                  mu: np.ndarray, corotational: bool) -> np.ndarray:
+    """The x-y Cauchy stress [s_xx, s_yy, s_xy] of each listed cell, (n, 3): Hooke's law of the
+    strain of :func:`biot_strain` in the element's frame, turned to x-y, s = R s' R^T (the
+    stress the forces of :func:`bulk_forces` come from; for the gauges and the frames)."""
+    out = np.empty((len(cells), 3))
+    for k in range(len(cells)):
+        c = cells[k]
+        h00, h01, h10, h11 = gradient(u, cell_nodes[c, 0], cell_nodes[c, 1], cell_nodes[c, 2], grad[c])
+        cs, sn, exx, eyy, gxy = biot_strain(h00, h01, h10, h11, corotational)
+        sxx, syy, sxy = hooke(exx, eyy, gxy, lam[c], mu[c])
+        out[k, 0] = cs * cs * sxx - 2.0 * cs * sn * sxy + sn * sn * syy
+        out[k, 1] = sn * sn * sxx + 2.0 * cs * sn * sxy + cs * cs * syy
+        out[k, 2] = cs * sn * (sxx - syy) + (cs * cs - sn * sn) * sxy
+    return out
+
+
+@njit(**FAST)
 def bulk_forces(u: np.ndarray, cell_nodes: np.ndarray, cells: np.ndarray, grad: np.ndarray, area: np.ndarray,
                 lam: np.ndarray, mu: np.ndarray, corotational: bool, f: np.ndarray) -> None:
     """f_i -= A P grad N_i for each listed cell (CST, plane strain, P from :func:`first_piola`),

@@ -6,6 +6,8 @@ cohesive points' forces), fused with the kick and the drift, and the separate ki
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit
 
@@ -95,3 +97,21 @@ def kick(nodes: np.ndarray, f: np.ndarray, inv_mass: np.ndarray, v_half: np.ndar
             v_now[i, d] = v_half[i, d] + 0.5 * dt * a
             v_half[i, d] += dt * a
 
+
+@njit(**FAST)
+def kinetic_energy(nodes: np.ndarray, mass: np.ndarray, v: np.ndarray) -> float:
+    """K = 1/2 sum_i m_i |v_i|^2 over the listed nodes, J/m, summed in their order."""
+    total = 0.0
+    for n in nodes:
+        total += mass[n] * (v[n, 0] * v[n, 0] + v[n, 1] * v[n, 1])
+    return 0.5 * total
+
+
+@njit(**FAST)
+def all_finite(nodes: np.ndarray, u: np.ndarray, v: np.ndarray) -> bool:
+    """Whether u and v of every listed node are finite (neither NaN nor infinite)."""
+    for n in nodes:
+        if not (math.isfinite(u[n, 0]) and math.isfinite(u[n, 1]) and math.isfinite(v[n, 0])
+                and math.isfinite(v[n, 1])):
+            return False
+    return True
