@@ -80,3 +80,18 @@ def test_the_contact_bound_script_runs_with_the_contact_rows_scaled():
     assert len(lines) == 2 and all(line[1] == "0" for line in lines), r.stdout
     # Without contact's rows in the bound the adaptive step is longer: the scaling took effect.
     assert int(lines[1][2]) < int(lines[0][2]), r.stdout
+
+
+def test_the_restart_benchmark_times_checkpoints_and_restarts_to_the_same_results():
+    """pfdem.bench.restart on the paper baseline's first microsecond: seven checkpoints, a
+    restart from half-time that writes what the uninterrupted run writes."""
+    import subprocess
+    import sys
+
+    r = subprocess.run([sys.executable, "-m", "pfdem.bench.restart", "--cases", "paper-1us", "--ranks", "1"],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    row = r.stdout.splitlines()[1]
+    values = dict(zip(["case", "ranks", "cells", "step", "with", "per", "mb", "wall", "restart", "same"], row.split()))
+    assert values["case"] == "paper-1us" and values["same"] == "yes", r.stdout
+    assert 0 < float(values["per"]) < 1 and float(values["mb"]) > 0.5, r.stdout
