@@ -250,8 +250,8 @@ def stamp_for(scene: Scene, ranks: int, partitioner: str) -> Stamp:
     return Stamp(__version__, scene_to_toml(scene), ranks, partitioner, str(Path(scene.base_dir).resolve()))
 
 
-def write(out: Path, comm: MPI.Comm, stamp: Stamp, root: dict, modules: tuple[str, ...] = STATE_MODULES) -> int:
-    """OUT/checkpoint.h5 of the state reachable from ``root`` (collective); returns its bytes on this rank."""
+def write(out: Path, comm: MPI.Comm, stamp: Stamp, root: dict, modules: tuple[str, ...] = STATE_MODULES) -> None:
+    """OUT/checkpoint.h5 of the state reachable from ``root`` (collective)."""
     from pfdem.output.xdmf import open_h5
 
     cap = Capture(modules)
@@ -281,7 +281,6 @@ def write(out: Path, comm: MPI.Comm, stamp: Stamp, root: dict, modules: tuple[st
         comm.Barrier()
     if comm.rank == 0:
         os.replace(tmp, out / FILE)
-    return int(sizes.sum())
 
 
 def read_stamp(out: Path) -> Stamp:
@@ -355,8 +354,6 @@ class Checkpoints(Monitor):
         self.out, self.stamp, self.monitors = out, stamp, monitors
         self.schedule = Every(sim.scene.output.checkpoint_every, zero_is_each_step=False)
         self.pending = False
-        self.written = 0
-        self.bytes = 0
 
     def start(self, state: StepState) -> None:
         pass
@@ -377,8 +374,7 @@ class Checkpoints(Monitor):
         for mon in monitors:
             mon.before_checkpoint()
         stamp = Stamp(**{**vars(self.stamp), "t": float(loop["t"]), "step": int(loop["n"])})
-        self.bytes = write(self.out, sim.comm, stamp, {"sim": sim, "monitors": monitors, "loop": loop})
-        self.written += 1
+        write(self.out, sim.comm, stamp, {"sim": sim, "monitors": monitors, "loop": loop})
 
 
 def resume(out: Path, sim: Simulation, monitors: list[Monitor]) -> None:
