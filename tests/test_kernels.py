@@ -79,14 +79,14 @@ def test_the_stress_kernel_is_hookes_law_of_the_numpy_strain_turned_to_x_y():
     cells = np.arange(40)[::-1].copy()  # any order: row k is cell cells[k]
     u = rng.normal(size=(120, 2)) * 1e-4
     small = plane_strain_stress(cst_strain(grad, u[nodes]), lam, mu)[cells]
-    assert np.allclose(bulk.cell_stresses(u, nodes, cells, grad, lam, mu, False), small, rtol=1e-12,
+    assert np.allclose(bulk.xy_stresses(u, nodes, cells, grad, lam, mu, False), small, rtol=1e-12,
                        atol=1e-12 * np.abs(small).max())
     for angle in (0.0, 2.0):
         rot = np.array([[np.cos(angle), -np.sin(angle)], [np.sin(angle), np.cos(angle)]])
         x = (X + u) @ rot.T
         strain, theta = corotational_strain(grad, x[nodes])
         expected = rotate_stress(plane_strain_stress(strain, lam, mu), theta)[cells]
-        got = bulk.cell_stresses(x - X, nodes, cells, grad, lam, mu, True)
+        got = bulk.xy_stresses(x - X, nodes, cells, grad, lam, mu, True)
         assert np.allclose(got, expected, rtol=1e-9, atol=1e-9 * np.abs(expected).max())
 
 

@@ -184,8 +184,8 @@ class Model:
 
     def cell_stress(self, u: np.ndarray, cells: np.ndarray) -> np.ndarray:
         """The x-y stress [s_xx, s_yy, s_xy] of the given cells (the gauges', the frames'), as
-        the cell pass has it (:func:`pfdem.solver.kernels.bulk.cell_stresses`)."""
-        return bulk.cell_stresses(u, self.cell_nodes, np.asarray(cells, np.int64), self.grad, self.lam, self.mu,
+        the cell pass has it (:func:`pfdem.solver.kernels.bulk.xy_stresses`)."""
+        return bulk.xy_stresses(u, self.cell_nodes, np.asarray(cells, np.int64), self.grad, self.lam, self.mu,
                                   self.corotational)
 
     def node_places(self, nodes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

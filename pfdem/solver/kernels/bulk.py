@@ -88,7 +88,7 @@ def resisting(a: float, p00: float, p01: float, p10: float, p11: float, g: np.nd
 
 
 @njit(**FAST)
-def cell_stresses(u: np.ndarray, cell_nodes: np.ndarray, cells: np.ndarray, grad: np.ndarray, lam: np.ndarray,
+def xy_stresses(u: np.ndarray, cell_nodes: np.ndarray, cells: np.ndarray, grad: np.ndarray, lam: np.ndarray,
                   mu: np.ndarray, corotational: bool) -> np.ndarray:
     """The x-y Cauchy stress [s_xx, s_yy, s_xy] of each listed cell, (n, 3): Hooke's law of the
     strain of :func:`biot_strain` in the element's frame, turned to x-y, s = R s' R^T (the
