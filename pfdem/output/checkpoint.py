@@ -341,6 +341,11 @@ def restore(tree: object, blocks: list[np.ndarray], root: dict, modules: tuple[s
 
 
 # ------------------------------------------------------------------------ in a run
+def saved_monitors(monitors: list[Monitor]) -> list[Monitor]:
+    """The monitors whose state a checkpoint holds, in the order it saves and restores them."""
+    return [mon for mon in monitors if mon.restartable]
+
+
 class Checkpoints(Monitor):
     """Writes OUT/checkpoint.h5 every ``output.checkpoint_every`` of simulated time (not at the last
     step: the run is complete then). Due steps form u and v at the step's end; the integrator
@@ -370,7 +375,7 @@ class Checkpoints(Monitor):
     def save(self, sim: Simulation, loop: dict) -> None:
         """The checkpoint of ``sim`` and the restartable monitors after the step to ``loop["t"]``."""
         self.pending = False
-        monitors = [mon for mon in self.monitors if mon.restartable]
+        monitors = saved_monitors(self.monitors)
         for mon in monitors:
             mon.before_checkpoint()
         stamp = Stamp(**{**vars(self.stamp), "t": float(loop["t"]), "step": int(loop["n"])})
@@ -381,7 +386,7 @@ def resume(out: Path, sim: Simulation, monitors: list[Monitor]) -> None:
     """Puts OUT's checkpoint into the newly built ``sim`` and ``monitors`` (collective): their state
     in place, the loop's variables in ``sim.resume_loop`` for :meth:`Simulation.run`."""
     tree, blocks = read(out, sim.comm)
-    restartable = [mon for mon in monitors if mon.restartable]
+    restartable = saved_monitors(monitors)
     root = restore(tree, blocks, {"sim": sim, "monitors": restartable, "loop": {}})
     if [type(m) for m in root["monitors"]] != [type(m) for m in restartable]:
         raise SceneError(f"--restart {out}: the checkpoint's monitors differ from this run's")
