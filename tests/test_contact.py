@@ -27,26 +27,33 @@ def test_candidate_search_finds_exactly_the_brute_force_pairs():
     assert len(i) > len(nodes)
 
 
-def test_the_cells_and_nodes_reaching_a_box_are_those_a_direct_test_finds():
-    """search.reaching, which keeps the extension's searches near the new faces."""
+def test_the_binned_layer_finds_the_pairs_of_new_cells_that_a_direct_search_finds():
+    """search.LayerBins, which keeps an extension's search near the cells that join the layer:
+    binned at the build, with every node moved up to half the margin since, the pairs between
+    the joining cells and the binned ones (both ways, at a margin grown by twice the largest
+    move) are exactly those of the brute-force search at the current positions."""
     rng = np.random.default_rng(3)
     mesh = block_mesh([(0, 0, 3e-3, 2e-3, 0)], H)
-    x = mesh.points[mesh.cells].reshape(-1, 2) + rng.normal(size=(3 * len(mesh.cells), 2)) * 2e-5
+    X = mesh.points[mesh.cells].reshape(-1, 2)
     cell_nodes = np.arange(3 * len(mesh.cells)).reshape(-1, 3)
-    lo, hi, margin = np.array([1e-3, 0.5e-3]), np.array([1.6e-3, 0.9e-3]), 0.3 * H
-    cells, nodes = search.reaching(x, cell_nodes, lo, hi, margin)
-    corners = x[cell_nodes]
-    meets = ((corners.max(1) + margin >= lo) & (corners.min(1) - margin <= hi)).all(1)
-    assert np.array_equal(cells, np.flatnonzero(meets)) and 0 < len(cells) < len(cell_nodes)
-    assert np.array_equal(nodes, np.flatnonzero(((x >= lo - margin) & (x <= hi + margin)).all(1)))
-    # Complete: every candidate pair of a point of the box is among the cells kept, and every
-    # candidate node of a cell inside the box among the nodes kept (the brute-force search).
-    inside = np.flatnonzero(((x >= lo) & (x <= hi)).all(1))
-    i, j = search.brute_force_pairs(x, inside, inside // 3, np.arange(len(cell_nodes)), cell_nodes, margin)
-    assert len(j) and np.isin(j, cells).all()
-    within = np.flatnonzero(((corners >= lo) & (corners <= hi)).all((1, 2)))
-    i, j = search.brute_force_pairs(x, np.arange(len(x)), np.arange(len(x)) // 3, within, cell_nodes, margin)
-    assert len(i) and np.isin(i, nodes).all()
+    margin = 0.3 * H
+    u_built = rng.normal(size=X.shape) * 2e-5
+    joining = rng.choice(len(cell_nodes), 40, replace=False)
+    layer = np.setdiff1d(np.arange(len(cell_nodes)), joining)
+    bins = search.LayerBins(X, u_built, cell_nodes, layer, 3.0 * margin)
+    step = rng.normal(size=X.shape)
+    u = u_built + 0.5 * margin * step / np.linalg.norm(step, axis=1).max()  # the largest move: margin / 2
+    move = float(np.linalg.norm(u - u_built, axis=1).max())
+    a, b = bins.pairs(X, u, cell_nodes, joining, margin + 2 * move, move)
+    x, grown = X + u, margin + 2 * move
+    nodes = cell_nodes[joining].ravel()
+    i, j = search.brute_force_pairs(x, nodes, nodes // 3, layer, cell_nodes, grown)  # joining nodes, layer cells
+    direct = list(zip((nodes[i] // 3).tolist(), layer[j].tolist()))
+    nodes = cell_nodes[layer].ravel()
+    i, j = search.brute_force_pairs(x, nodes, nodes // 3, joining, cell_nodes, grown)  # layer nodes, joining cells
+    direct += list(zip((nodes[i] // 3).tolist(), joining[j].tolist()))
+    # The same (node's cell, cell) hits, each once per node inside the cell's grown box.
+    assert sorted(zip(a.tolist(), b.tolist())) == sorted(direct) and len(set(direct)) > 2 * len(joining)
 
 
 def run_collision(tmp_path, v=5.0, gap=0.05e-3):

@@ -21,9 +21,12 @@ of several bodies searches from the start). Then, each step:
    point star forest (the owner of a cell holds every cell around its vertices and
    evaluates every edge between them, so it decides its mask alone; the new faces act
    the step after the damage completes, on every rank at once);
-2. the candidate list of cell pairs is rebuilt (:mod:`pfdem.solver.search`, a node of
-   one cell in the other's box grown by the margin) when the masks changed or a node of
-   the layer moved more than half the search margin since the last build;
+2. the candidate list of cell pairs (:mod:`pfdem.solver.search`, a node of one cell in
+   the other's box grown by the margin) is rebuilt when a node of the layer moved more
+   than half the search margin since the last build, and extended by the pairs of the
+   cells that join the layer when the masks change (searched through the bins of the last
+   build's layer, :class:`pfdem.solver.search.LayerBins`, and against the cells added
+   since);
 3. the compiled kernel evaluates every candidate pair, except those it has found apart
    by more than their cells have moved since (each cell's largest move since the build
    is a by-product of step 2's staleness check; see :func:`kernels.contact_forces`).
@@ -167,6 +170,8 @@ class Contact:
         self.id_span = int(part.cell_id.max(initial=0)) + 1  # pair keys: id_a * span + id_b
         self.u_built = None
         self.layer = None  # the surface layer of the last build (sorted local cells)
+        self.bins = None  # that layer binned at the build (search.LayerBins)
+        self.added_since_build = np.zeros(0, np.int64)  # the cells the extensions added since
         self.new_faces = []  # cells whose free-edge mask changed since the last search
         self.masks_changed = True  # a mask here changed since the last exchange (the first is due)
         self.move = 0.0  # how far a layer node has moved since the build, at the last check
@@ -338,6 +343,10 @@ class Contact:
         self.contact_nodes = nodes
         self.u_built = u[nodes]
         self.moved[layer] = 0.0  # the moves count from this build
+        # The layer binned at its build, and the cells added since (none yet): what an extension
+        # searches against (_extend).
+        self.bins = search.LayerBins(self.model.X, u, self.model.cell_nodes, layer, 3.0 * self.margin)
+        self.added_since_build = np.zeros(0, np.int64)
         self.new_faces = []
         self.rebuilds += 1
         self._counted_pairs(start)
@@ -346,26 +355,33 @@ class Contact:
         """Add the pairs of the cells that join the surface layer with the new faces. A pair
         found now stays complete while its nodes move less than half its margin from now; the
         layer's nodes may already have moved ``move`` since the build, and the staleness check
-        allows them margin / 2 from there, so the new pairs are searched with margin + 2 move."""
+        allows them margin / 2 from there, so the new pairs are searched with margin + 2 move.
+
+        The cells that join are searched against the layer of the build through its bins
+        (:class:`pfdem.solver.search.LayerBins`: only the bins around them are read), and
+        against the cells added since the build, which are few, directly: the same pairs as a
+        search of the whole layer, at a cost that grows with the cells that join."""
         start = time.perf_counter()
         m = self.model
         grown = self._surface_layer(np.unique(np.concatenate(self.new_faces)))
         added = grown[~sorted_member(self.layer, grown)]
         if len(added):
-            layer = splice(self.layer, np.searchsorted(self.layer, added), added)
-            _, x, local = self._layer_positions(layer, u)
-            new = np.searchsorted(layer, added)  # positions of the added cells in the layer
-            new_nodes = local[new].ravel()
             margin = self.margin + 2.0 * move
-            # New nodes against the layer cells, then the layer nodes against the new cells. Either
-            # way a candidate's node lies within the margin of the new nodes' box, so only the
-            # layer cells and nodes that reach that box take part.
-            near, near_nodes = search.reaching(x, local, x[new_nodes].min(0), x[new_nodes].max(0), margin)
-            i1, j1 = search.candidate_pairs(x, new_nodes, new_nodes // 3, near, local, margin)
-            i2, j2 = search.candidate_pairs(x, near_nodes, near_nodes // 3, new, local, margin)
-            a = np.concatenate([new_nodes[i1] // 3, near_nodes[i2] // 3])
-            b = np.concatenate([near[j1], new[j2]])
-            a, b, key = self._canonical_pairs(layer[a], layer[b])
+            X, cn = m.X, m.cell_nodes
+            # Against the layer of the build, both ways.
+            a1, b1 = self.bins.pairs(X, u, cn, added, margin, move)
+            # Among the cells added since the build and these: nodes of these against all of them,
+            # nodes of all of them against these.
+            recent = np.concatenate([self.added_since_build, added])
+            _, x, local = self._layer_positions(recent, u)
+            new = np.arange(len(self.added_since_build), len(recent))
+            new_nodes = local[new].ravel()
+            every = local.ravel()
+            i2, j2 = search.candidate_pairs(x, new_nodes, new_nodes // 3, np.arange(len(recent)), local, margin)
+            i3, j3 = search.candidate_pairs(x, every, every // 3, new, local, margin)
+            a = np.concatenate([a1, recent[new_nodes[i2] // 3], recent[every[i3] // 3]])
+            b = np.concatenate([b1, recent[j2], recent[new[j3]]])
+            a, b, key = self._canonical_pairs(a, b)
             fresh = ~sorted_member(self.pair_key, key)
             if fresh.any():
                 a, b, key = a[fresh], b[fresh], key[fresh]
@@ -373,7 +389,8 @@ class Contact:
                 for name, value in self._pair_data(a, b).items():
                     setattr(self, name, splice(getattr(self, name), pos, value))
                 self.pair_key = splice(self.pair_key, pos, key)
-            self.layer = layer
+            self.layer = splice(self.layer, np.searchsorted(self.layer, added), added)
+            self.added_since_build = recent
             new_layer_nodes = m.cell_nodes[added].ravel()
             self.contact_nodes = np.concatenate([self.contact_nodes, new_layer_nodes])
             self.u_built = np.concatenate([self.u_built, u[new_layer_nodes]])

@@ -13,13 +13,8 @@ rebuilt only then, or when the set of free edges changes.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import numpy as np
 from numba import njit
-
-if TYPE_CHECKING:
-    from collections.abc import Sequence
 
 
 @njit(cache=True)
@@ -91,30 +86,6 @@ def candidate_pairs(x: np.ndarray, node_list: np.ndarray, node_cell: np.ndarray,
 
 
 @njit(cache=True)
-def reaching(x: np.ndarray, cell_nodes: np.ndarray, lo: Sequence[float], hi: Sequence[float],
-             margin: float) -> tuple[np.ndarray, np.ndarray]:
-    """For the points of the box [lo, hi]: the cells (rows of cell_nodes) whose box grown by
-    ``margin`` meets it, and the nodes (rows of x) inside it grown by ``margin``. The cells'
-    boxes are :func:`candidate_pairs`' own (:func:`_boxes`), so that no candidate of a point
-    of the box, or of a cell inside it, is left out."""
-    box_lo, box_hi = _boxes(x, np.arange(len(cell_nodes)), cell_nodes, margin)
-    cells = np.empty(len(cell_nodes), np.int64)
-    nc = 0
-    for c in range(len(cell_nodes)):
-        if not (box_hi[c, 0] < lo[0] or box_lo[c, 0] > hi[0] or box_hi[c, 1] < lo[1] or box_lo[c, 1] > hi[1]):
-            cells[nc] = c
-            nc += 1
-    glo0, glo1, ghi0, ghi1 = lo[0] - margin, lo[1] - margin, hi[0] + margin, hi[1] + margin
-    nodes = np.empty(len(x), np.int64)
-    nn = 0
-    for i in range(len(x)):
-        if glo0 <= x[i, 0] <= ghi0 and glo1 <= x[i, 1] <= ghi1:
-            nodes[nn] = i
-            nn += 1
-    return cells[:nc], nodes[:nn]
-
-
-@njit(cache=True)
 def positions(X: np.ndarray, u: np.ndarray, cell_nodes: np.ndarray, cells: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The nodes of these cells, in order, and their current positions X + u."""
     nodes = np.empty(3 * len(cells), np.int64)
@@ -158,3 +129,163 @@ def brute_force_pairs(x: np.ndarray, node_list: np.ndarray, node_cell: np.ndarra
     inside = ((p[:, None, :] >= lo[None]) & (p[:, None, :] <= hi[None])).all(2)
     inside &= node_cell[:, None] != cell_list[None, :]
     return np.nonzero(inside)
+
+
+class LayerBins:
+    """The surface layer of the last build, binned once for the searches that extend its list.
+
+    Each cell of the layer is entered into the bins its box at the build, grown by ``grow``,
+    overlaps; each of its nodes into the bin of its position at the build. Until the next
+    build no node of the layer moves more than half the search margin m from there (the list
+    is rebuilt first), so with ``grow`` = 3 m a cell whose box now, grown by a margin up to
+    2 m, contains a point is found in that point's bin, and a node now inside a box grown by
+    M was at the build inside that box grown by M plus its move: :func:`layer_pairs` looks
+    up only the bins of the cells that join the layer, not the whole layer.
+    """
+
+    def __init__(self, X: np.ndarray, u: np.ndarray, cell_nodes: np.ndarray, layer: np.ndarray, grow: float):
+        (self.origin, self.size, self.shape, self.cell_start, self.cell_members, self.node_start,
+         self.node_members) = _bin_layer(X, u, cell_nodes, layer, grow)
+
+    def pairs(self, X: np.ndarray, u: np.ndarray, cell_nodes: np.ndarray, cells: np.ndarray, margin: float,
+              move: float) -> tuple[np.ndarray, np.ndarray]:
+        """The candidate (node's cell, cell) pairs between these cells (not in the binned layer)
+        and the binned layer at the margin ``margin``, in both directions (a node of one of these
+        in a binned cell's grown box, a binned node in one of these' grown box); ``move``: how
+        far a binned node has moved at most since the build."""
+        return layer_pairs(X, u, cell_nodes, cells, margin, move, self.origin, self.size, self.shape,
+                           self.cell_start, self.cell_members, self.node_start, self.node_members)
+
+
+@njit(cache=True)
+def _bin_layer(X, u, cell_nodes, layer, grow):
+    """The CSR bin tables of :class:`LayerBins`: bins of the mean grown box's size over the
+    layer's grown boxes; cells listed by their local number, nodes as 3 c + i (corner i of
+    cell c)."""
+    nc = len(layer)
+    lo = np.empty((nc, 2))
+    hi = np.empty((nc, 2))
+    for j in range(nc):
+        c = layer[j]
+        for d in range(2):
+            a = X[cell_nodes[c, 0], d] + u[cell_nodes[c, 0], d]
+            b = X[cell_nodes[c, 1], d] + u[cell_nodes[c, 1], d]
+            e = X[cell_nodes[c, 2], d] + u[cell_nodes[c, 2], d]
+            lo[j, d] = min(a, b, e) - grow
+            hi[j, d] = max(a, b, e) + grow
+    size = 0.0
+    for j in range(nc):
+        size += max(hi[j, 0] - lo[j, 0], hi[j, 1] - lo[j, 1])
+    size = size / max(nc, 1)
+    if nc == 0 or not size > 0.0:
+        size = 1.0
+    x0 = lo[:, 0].min() if nc else 0.0
+    y0 = lo[:, 1].min() if nc else 0.0
+    nx = int((hi[:, 0].max() - x0) / size) + 1 if nc else 1
+    ny = int((hi[:, 1].max() - y0) / size) + 1 if nc else 1
+    cell_start = np.zeros(nx * ny + 1, np.int64)
+    node_start = np.zeros(nx * ny + 1, np.int64)
+    for fill in range(2):
+        if fill:
+            for b in range(nx * ny):
+                cell_start[b + 1] += cell_start[b]
+                node_start[b + 1] += node_start[b]
+            cell_members = np.empty(cell_start[-1], np.int64)
+            node_members = np.empty(node_start[-1], np.int64)
+            cell_next = cell_start[:-1].copy()
+            node_next = node_start[:-1].copy()
+        for j in range(nc):
+            c = layer[j]
+            for by in range(int((lo[j, 1] - y0) / size), int((hi[j, 1] - y0) / size) + 1):
+                for bx in range(int((lo[j, 0] - x0) / size), int((hi[j, 0] - x0) / size) + 1):
+                    b = by * nx + bx
+                    if fill:
+                        cell_members[cell_next[b]] = c
+                        cell_next[b] += 1
+                    else:
+                        cell_start[b + 1] += 1
+            for i in range(3):
+                n = cell_nodes[c, i]
+                bx = min(nx - 1, int((X[n, 0] + u[n, 0] - x0) / size))
+                by = min(ny - 1, int((X[n, 1] + u[n, 1] - y0) / size))
+                b = by * nx + bx
+                if fill:
+                    node_members[node_next[b]] = 3 * c + i
+                    node_next[b] += 1
+                else:
+                    node_start[b + 1] += 1
+    return np.array([x0, y0]), size, np.array([nx, ny]), cell_start, cell_members, node_start, node_members
+
+
+@njit(cache=True)
+def _grown_box(X, u, cell_nodes, c, margin):
+    """Cell c's box at X + u grown by ``margin``: (x_lo, y_lo, x_hi, y_hi)."""
+    n0, n1, n2 = cell_nodes[c, 0], cell_nodes[c, 1], cell_nodes[c, 2]
+    ax, bx, cx = X[n0, 0] + u[n0, 0], X[n1, 0] + u[n1, 0], X[n2, 0] + u[n2, 0]
+    ay, by, cy = X[n0, 1] + u[n0, 1], X[n1, 1] + u[n1, 1], X[n2, 1] + u[n2, 1]
+    return min(ax, bx, cx) - margin, min(ay, by, cy) - margin, max(ax, bx, cx) + margin, max(ay, by, cy) + margin
+
+
+@njit(cache=True)
+def layer_pairs(X: np.ndarray, u: np.ndarray, cell_nodes: np.ndarray, cells: np.ndarray, margin: float, move: float,
+                origin: np.ndarray, size: float, shape: np.ndarray, cell_start: np.ndarray, cell_members: np.ndarray,
+                node_start: np.ndarray, node_members: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:meth:`LayerBins.pairs`: for each of ``cells``, its nodes looked up in the bins of the
+    binned cells, and the binned nodes of the bins its box grown by margin + move overlaps; the
+    same test as :func:`candidate_pairs` (a node inside a cell's box grown by ``margin``, at
+    the current positions X + u, of a cell other than its own). Pairs as (node's cell, cell)."""
+    x0, y0, nx, ny = origin[0], origin[1], shape[0], shape[1]
+    first = np.empty(0, np.int64)
+    second = np.empty(0, np.int64)
+    total = 0
+    for write in range(2):
+        if write:
+            first = np.empty(total, np.int64)
+            second = np.empty(total, np.int64)
+            total = 0
+        for c in cells:
+            # Its nodes in the binned cells' grown boxes.
+            for i in range(3):
+                n = cell_nodes[c, i]
+                px, py = X[n, 0] + u[n, 0], X[n, 1] + u[n, 1]
+                if not (px >= x0 and py >= y0):
+                    continue
+                bx, by = int((px - x0) / size), int((py - y0) / size)
+                if bx >= nx or by >= ny:
+                    continue
+                b = by * nx + bx
+                for m in range(cell_start[b], cell_start[b + 1]):
+                    j = cell_members[m]
+                    if j == c:
+                        continue
+                    lo_x, lo_y, hi_x, hi_y = _grown_box(X, u, cell_nodes, j, margin)
+                    if lo_x <= px <= hi_x and lo_y <= py <= hi_y:
+                        if write:
+                            first[total] = c
+                            second[total] = j
+                        total += 1
+            # The binned nodes in its grown box: where they were at the build, within ``move`` of it.
+            lo_x, lo_y, hi_x, hi_y = _grown_box(X, u, cell_nodes, c, margin)
+            reach = move + 1e-9 * size
+            bx0 = max(0, int((lo_x - reach - x0) / size)) if lo_x - reach > x0 else 0
+            by0 = max(0, int((lo_y - reach - y0) / size)) if lo_y - reach > y0 else 0
+            if not (hi_x + reach >= x0 and hi_y + reach >= y0):
+                continue
+            bx1 = min(nx - 1, int((hi_x + reach - x0) / size))
+            by1 = min(ny - 1, int((hi_y + reach - y0) / size))
+            for by in range(by0, by1 + 1):
+                for bx in range(bx0, bx1 + 1):
+                    b = by * nx + bx
+                    for m in range(node_start[b], node_start[b + 1]):
+                        k = node_members[m]
+                        j = k // 3
+                        if j == c:
+                            continue
+                        n = cell_nodes[j, k - 3 * j]
+                        px, py = X[n, 0] + u[n, 0], X[n, 1] + u[n, 1]
+                        if lo_x <= px <= hi_x and lo_y <= py <= hi_y:
+                            if write:
+                                first[total] = j
+                                second[total] = c
+                            total += 1
+    return first, second
