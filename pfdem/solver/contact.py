@@ -51,7 +51,9 @@ import numpy as np
 
 from pfdem.errors import PfdemError
 from pfdem.mesh.topology import BOREHOLE, LOCAL_EDGES, OUTER
+from pfdem.parallel import broadcast
 from pfdem.solver import search
+from pfdem.solver.exchange import value_star_forest
 from pfdem.solver.kernels.arrays import splice
 from pfdem.solver.kernels.contact import contact_forces
 
@@ -216,16 +218,13 @@ class Contact:
         rootdata[:ncell] = np.where(part.owned, 1 << comm.rank, 0)
         points.reduce(leafdata, rootdata, MPI.BOR)
         self.holders = points.broadcast(rootdata)[:ncell].copy()
-        self._root = np.zeros(points.size, np.int64)
-        self._leaf = np.zeros(points.size, np.int64)
+        # The masks travel over a star forest of the cells alone: a ghost cell's mask is its leaf
+        # (not one value per point of the chart, edges and vertices included).
+        self.cell_forest, _ = value_star_forest(points, comm, 0, ncell, 1)
 
     def _exchange_masks(self):
-        """Ghost cells take their owners' free-edge masks."""
-        n = len(self.mask)
-        self._root[:n] = self.mask
-        self._leaf[:n] = self.mask
-        self.points.broadcast(self._root, self._leaf)
-        self.mask[:] = self._leaf[:n]
+        """Ghost cells take their owners' free-edge masks (in place: only the ghosts' rows change)."""
+        broadcast(self.cell_forest, self.mask, self.mask)
 
     # ---------------------------------------------------------------- release
     def mark_damaged(self, edges: np.ndarray) -> None:
