@@ -37,6 +37,9 @@ CASES["paper-full"] = CASES["paper"] + ["solver.active_set=false"]
 # (about 70 % of its edges broken by 2 us), histories as the paper baseline writes them.
 CASES["200k-fracture"] = ["geometry.h_inner=0.06e-3", "geometry.h_outer=0.06e-3", "t_end=4e-6", "output.every=0",
                           "output.history_every=0.05e-6"]
+# Its first microsecond (contact on from about 0.1 us, a new face nearly every step): a before/after
+# pair of the fracture phase in minutes rather than the half hour of the 4 us case.
+CASES["200k-fracture-1us"] = CASES["200k-fracture"][:2] + ["t_end=1e-6"] + CASES["200k-fracture"][3:]
 # The same with extrinsic edges (the continuum until an edge is cut): the paper baseline to 32 us,
 # and the 200k ring through the first 4 us of the blast.
 CASES["paper-extrinsic"] = CASES["paper"] + ["interfaces.model='extrinsic'"]

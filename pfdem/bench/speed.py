@@ -5,7 +5,8 @@
 Cases (pfdem.bench.solver.CASES): ``paper``, the paper baseline to 32 us (wall time includes
 meshing); ``paper-nocontact``; ``200k``, the ring at h = 0.06 mm (about 200,000 cells, intrinsic
 cohesive edges everywhere) for 0.2 us; ``200k-fracture``, the same ring through the first 4 us
-of the blast, with fracture and contact; ``paper-extrinsic`` and ``200k-fracture-extrinsic``, the
+of the blast, with fracture and contact (``200k-fracture-1us``: its first microsecond, a before/after
+pair in minutes); ``paper-extrinsic`` and ``200k-fracture-extrinsic``, the
 same with extrinsic edges (``interfaces.model = "extrinsic"``); ``elastic-ring``, the elastic ring of
 about 1,300 cells for 60 us with a history row every step (the cost per step of a small scene).
 Each case and rank count runs ``--repeat`` times; the table gives medians. A warm-up run comes
