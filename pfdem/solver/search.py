@@ -31,13 +31,11 @@ def _boxes(x, cell_list, cell_nodes, margin):
 
 
 @njit(cache=True)
-def candidate_pairs(x: np.ndarray, node_list: np.ndarray, node_cell: np.ndarray, cell_list: np.ndarray,
-                    cell_nodes: np.ndarray, margin: float) -> tuple[np.ndarray, np.ndarray]:
-    """Candidate (node, cell) pairs as two arrays of entries into node_list and cell_list."""
-    nc, nn = len(cell_list), len(node_list)
-    if nc == 0 or nn == 0:
-        return np.zeros(0, np.int64), np.zeros(0, np.int64)
-    lo, hi = _boxes(x, cell_list, cell_nodes, margin)
+def _box_bins(lo, hi, ids):
+    """A uniform grid over boxes [lo, hi] (one row per box), bins of the mean box's size, and
+    the CSR table of the boxes each bin meets (count, prefix sum, fill), listed by ``ids``:
+    (x0, y0, size, nx, ny, start, members). At least one box."""
+    nc = len(lo)
     size = 0.0
     for j in range(nc):
         size += max(hi[j, 0] - lo[j, 0], hi[j, 1] - lo[j, 1])
@@ -45,7 +43,6 @@ def candidate_pairs(x: np.ndarray, node_list: np.ndarray, node_cell: np.ndarray,
     x0, y0 = lo[:, 0].min(), lo[:, 1].min()
     nx = int((hi[:, 0].max() - x0) / size) + 1
     ny = int((hi[:, 1].max() - y0) / size) + 1
-    # Bins as a CSR table: count, prefix sum, fill.
     start = np.zeros(nx * ny + 1, np.int64)
     for j in range(nc):
         for by in range(int((lo[j, 1] - y0) / size), int((hi[j, 1] - y0) / size) + 1):
@@ -58,8 +55,20 @@ def candidate_pairs(x: np.ndarray, node_list: np.ndarray, node_cell: np.ndarray,
     for j in range(nc):
         for by in range(int((lo[j, 1] - y0) / size), int((hi[j, 1] - y0) / size) + 1):
             for bx in range(int((lo[j, 0] - x0) / size), int((hi[j, 0] - x0) / size) + 1):
-                members[fill[by * nx + bx]] = j
+                members[fill[by * nx + bx]] = ids[j]
                 fill[by * nx + bx] += 1
+    return x0, y0, size, nx, ny, start, members
+
+
+@njit(cache=True)
+def candidate_pairs(x: np.ndarray, node_list: np.ndarray, node_cell: np.ndarray, cell_list: np.ndarray,
+                    cell_nodes: np.ndarray, margin: float) -> tuple[np.ndarray, np.ndarray]:
+    """Candidate (node, cell) pairs as two arrays of entries into node_list and cell_list."""
+    nc, nn = len(cell_list), len(node_list)
+    if nc == 0 or nn == 0:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64)
+    lo, hi = _boxes(x, cell_list, cell_nodes, margin)
+    x0, y0, size, nx, ny, start, members = _box_bins(lo, hi, np.arange(nc))
     # Two passes over the nodes: count the pairs, then write them.
     total = 0
     first = np.empty(0, np.int64)
@@ -159,61 +168,36 @@ class LayerBins:
 
 @njit(cache=True)
 def _bin_layer(X, u, cell_nodes, layer, grow):
-    """The CSR bin tables of :class:`LayerBins`: bins of the mean grown box's size over the
-    layer's grown boxes; cells listed by their local number, nodes as 3 c + i (corner i of
-    cell c)."""
-    nc = len(layer)
-    lo = np.empty((nc, 2))
-    hi = np.empty((nc, 2))
-    for j in range(nc):
-        c = layer[j]
-        for d in range(2):
-            a = X[cell_nodes[c, 0], d] + u[cell_nodes[c, 0], d]
-            b = X[cell_nodes[c, 1], d] + u[cell_nodes[c, 1], d]
-            e = X[cell_nodes[c, 2], d] + u[cell_nodes[c, 2], d]
-            lo[j, d] = min(a, b, e) - grow
-            hi[j, d] = max(a, b, e) + grow
-    size = 0.0
-    for j in range(nc):
-        size += max(hi[j, 0] - lo[j, 0], hi[j, 1] - lo[j, 1])
-    size = size / max(nc, 1)
-    if nc == 0 or not size > 0.0:
-        size = 1.0
-    x0 = lo[:, 0].min() if nc else 0.0
-    y0 = lo[:, 1].min() if nc else 0.0
-    nx = int((hi[:, 0].max() - x0) / size) + 1 if nc else 1
-    ny = int((hi[:, 1].max() - y0) / size) + 1 if nc else 1
-    cell_start = np.zeros(nx * ny + 1, np.int64)
+    """The CSR bin tables of :class:`LayerBins` (:func:`_box_bins` over the layer's grown boxes):
+    cells listed by their local number, nodes as 3 c + i (corner i of cell c) in the bin of
+    their place."""
+    if len(layer) == 0:
+        empty = np.zeros(0, np.int64)
+        return np.zeros(2), 1.0, np.ones(2, np.int64), np.zeros(2, np.int64), empty, np.zeros(2, np.int64), empty
+    lo = np.empty((len(layer), 2))
+    hi = np.empty((len(layer), 2))
+    for j in range(len(layer)):
+        lo[j, 0], lo[j, 1], hi[j, 0], hi[j, 1] = _grown_box(X, u, cell_nodes, layer[j], grow)
+    x0, y0, size, nx, ny, cell_start, cell_members = _box_bins(lo, hi, layer)
+    # Each node in the bin of its place (inside its cell's grown box, so inside the grid).
+    node_bin = np.empty(3 * len(layer), np.int64)
+    for j in range(len(layer)):
+        for i in range(3):
+            n = cell_nodes[layer[j], i]
+            bx = min(nx - 1, int((X[n, 0] + u[n, 0] - x0) / size))
+            by = min(ny - 1, int((X[n, 1] + u[n, 1] - y0) / size))
+            node_bin[3 * j + i] = by * nx + bx
     node_start = np.zeros(nx * ny + 1, np.int64)
-    for fill in range(2):
-        if fill:
-            for b in range(nx * ny):
-                cell_start[b + 1] += cell_start[b]
-                node_start[b + 1] += node_start[b]
-            cell_members = np.empty(cell_start[-1], np.int64)
-            node_members = np.empty(node_start[-1], np.int64)
-            cell_next = cell_start[:-1].copy()
-            node_next = node_start[:-1].copy()
-        for j in range(nc):
-            c = layer[j]
-            for by in range(int((lo[j, 1] - y0) / size), int((hi[j, 1] - y0) / size) + 1):
-                for bx in range(int((lo[j, 0] - x0) / size), int((hi[j, 0] - x0) / size) + 1):
-                    b = by * nx + bx
-                    if fill:
-                        cell_members[cell_next[b]] = c
-                        cell_next[b] += 1
-                    else:
-                        cell_start[b + 1] += 1
-            for i in range(3):
-                n = cell_nodes[c, i]
-                bx = min(nx - 1, int((X[n, 0] + u[n, 0] - x0) / size))
-                by = min(ny - 1, int((X[n, 1] + u[n, 1] - y0) / size))
-                b = by * nx + bx
-                if fill:
-                    node_members[node_next[b]] = 3 * c + i
-                    node_next[b] += 1
-                else:
-                    node_start[b + 1] += 1
+    for b in node_bin:
+        node_start[b + 1] += 1
+    for b in range(nx * ny):
+        node_start[b + 1] += node_start[b]
+    fill = node_start[:-1].copy()
+    node_members = np.empty(3 * len(layer), np.int64)
+    for k in range(3 * len(layer)):
+        b = node_bin[k]
+        node_members[fill[b]] = 3 * layer[k // 3] + k % 3
+        fill[b] += 1
     return np.array([x0, y0]), size, np.array([nx, ny]), cell_start, cell_members, node_start, node_members
 
 
@@ -267,8 +251,8 @@ def layer_pairs(X: np.ndarray, u: np.ndarray, cell_nodes: np.ndarray, cells: np.
             # The binned nodes in its grown box: where they were at the build, within ``move`` of it.
             lo_x, lo_y, hi_x, hi_y = _grown_box(X, u, cell_nodes, c, margin)
             reach = move + 1e-9 * size
-            bx0 = max(0, int((lo_x - reach - x0) / size)) if lo_x - reach > x0 else 0
-            by0 = max(0, int((lo_y - reach - y0) / size)) if lo_y - reach > y0 else 0
+            bx0 = int((lo_x - reach - x0) / size) if lo_x - reach > x0 else 0
+            by0 = int((lo_y - reach - y0) / size) if lo_y - reach > y0 else 0
             if not (hi_x + reach >= x0 and hi_y + reach >= y0):
                 continue
             bx1 = min(nx - 1, int((hi_x + reach - x0) / size))
