@@ -56,6 +56,46 @@ def test_the_binned_layer_finds_the_pairs_of_new_cells_that_a_direct_search_find
     assert sorted(zip(a.tolist(), b.tolist())) == sorted(direct) and len(set(direct)) > 2 * len(joining)
 
 
+def test_a_cell_that_outruns_the_margin_is_searched_again_alone_and_meets_what_it_reaches():
+    """A fragment flying through the layer: one cell of a block jumps 0.55 mm towards a second
+    block 0.6 mm away, far more than half the search margin, while the other cells stir by
+    less than a quarter of it. The cell alone is searched again from where it is (no
+    rebuild), and when it moves on by nearly half the margin into the second block, every
+    pair that touches is in the list, its pairs with the second block's cells among them
+    (which it could not have had at the build)."""
+    from mpi4py import MPI
+
+    from pfdem.partition import distribute
+    from pfdem.solver.stepper import Simulation
+
+    mesh = block_mesh([(0, 0, 2e-3, 2e-3, 0), (2.6e-3, 0, 2e-3, 2e-3, 0)], H)
+    scene = block_scene((1e-3, 1e-3), 1e-6)
+    sim = Simulation(scene, distribute(mesh, MPI.COMM_SELF, overlap=1), MPI.COMM_SELF)
+    contact, m = sim.contact, sim.model
+    margin = contact.margin
+    u = np.zeros_like(m.X)
+    contact.update(u)
+    assert contact.rebuilds == 1
+    corners = m.X[m.cell_nodes]
+    on_face = np.isclose(corners[:, :, 0].max(1), 2e-3) & (np.abs(corners[:, :, 1].mean(1) - 1e-3) < H)
+    flyer = int(np.flatnonzero(on_face)[0])
+    u = np.random.default_rng(4).uniform(-1, 1, u.shape) * 0.15 * margin  # at most 0.21 margin
+    u[m.cell_nodes[flyer]] = [0.55e-3, 0.0]
+    contact.update(u)
+    assert (contact.rebuilds, contact.refreshes) == (1, 1)
+    # On by 0.49 margin: 0.011 mm into the second block's face at x = 2.6 mm.
+    u[m.cell_nodes[flyer]] = [0.55e-3 + 0.49 * margin, 0.0]
+    contact.update(u)
+    assert (contact.rebuilds, contact.refreshes) == (1, 1)
+    layer = contact.layer
+    nodes = m.cell_nodes[layer].ravel()
+    i, j = search.brute_force_pairs(m.X + u, nodes, nodes // 3, layer, m.cell_nodes, 0.0)  # touching
+    a, b = nodes[i] // 3, layer[j]
+    assert np.isin(contact._canonical_pairs(a, b)[2], contact.pair_key).all()
+    met = np.where(a == flyer, b, a)[(a == flyer) | (b == flyer)]
+    assert (m.X[m.cell_nodes[met], 0].min(1) >= 2.6e-3 - 1e-12).any()
+
+
 def run_collision(tmp_path, v=5.0, gap=0.05e-3):
     """Two equal elastic blocks 2 x 1 mm meeting head-on at +-v, frictionless."""
     mesh = block_mesh([(0, 0, 2e-3, 1e-3, 0), (2e-3 + gap, 0, 2e-3, 1e-3, 0)], H)
@@ -213,6 +253,26 @@ def test_extending_the_candidate_list_with_new_faces_gives_the_forces_of_full_re
     assert np.array_equal(ca.model.edges.damage, cb.model.edges.damage)
 
 
+def test_searching_fast_cells_again_gives_the_forces_of_full_rebuilds(tmp_path, monkeypatch):
+    """The paper baseline to 8 us: a few cells outrun half the search margin while the rest of
+    the layer has not. Searching those alone again (what they reach is checked above) in
+    place of rebuilding the whole list each time changes no bit of the run, and the list is
+    rebuilt less often."""
+    from pfdem.mesh import build_mesh
+    from pfdem.scene import load_scene
+    from pfdem.solver.contact import Contact
+
+    scene = load_scene("paper-baseline", ["t_end=8e-6", "output.every=4e-6"])
+    runs = twin_runs(tmp_path, build_mesh(scene), scene,
+                     lambda refresh: monkeypatch.setattr(Contact, "refresh_fast_cells", refresh))
+    (a, sa), (b, sb) = runs[True], runs[False]
+    ca, cb = sa.contact, sb.contact
+    assert ca.refreshes > 0 and cb.refreshes == 0 and ca.rebuilds < cb.rebuilds
+    for name in ("energy.csv", "gauges.csv", "load.csv", "fields.h5"):
+        assert (a / name).read_bytes() == (b / name).read_bytes(), name
+    assert np.array_equal(sa.u, sb.u) and np.array_equal(sa.v, sb.v)
+
+
 @pytest.mark.parametrize("friction, t_end", [(0.0, 4e-6), (0.6, 4e-6), (0.0, 1.2e-6)])
 def test_skipping_pairs_known_to_be_apart_changes_nothing(tmp_path, monkeypatch, friction, t_end):
     """A candidate pair found apart by a gap g is not evaluated again while its two cells,
@@ -241,64 +301,76 @@ def test_skipping_pairs_known_to_be_apart_changes_nothing(tmp_path, monkeypatch,
 
 
 def test_a_pair_waits_while_its_gap_or_its_rest_lasts_and_is_tested_again_after():
-    """The kernel's skipping, pair by pair: two triangles apart wait while their cells have moved
-    less than the gap together since; two touching along a line wait only while neither
-    moves at all; any move, however small, has them tested again."""
+    """The kernel's skipping, pair by pair: two triangles apart wait while the paths their
+    cells have travelled since sum less than the gap; two touching along a line wait only
+    while neither moves at all; any move, however small, has them tested again."""
     from pfdem.solver.kernels.contact import contact_forces
 
     def triangles(dx):  # two cells, nodes 3c + i; the second shifted by dx along x
         return np.array([[0, 0], [1, 0], [0, 1], [1 + dx, 0], [1 + dx, 1], [dx, 1]], float) * 1e-3
 
-    def step(X, u, u_built, clearance):
-        """One evaluation of the pair; returns (skipped, largest contact force)."""
-        moved = np.zeros(2)
-        search.largest_move(u, u_built, np.arange(6), moved)
-        f = np.zeros((6, 2))
-        none = np.full(1, -1)
-        out = contact_forces(u, X, np.zeros((6, 2)), np.array([0]), np.array([1]), none, np.ones(1, bool),
-                             np.ones(1), np.arange(6).reshape(2, 3), np.ones(6, bool), np.ones(1, bool),
-                             np.ones(1, bool), np.ones(6), 0.0, 1.0, moved, clearance, 1e-12, f)
-        assert out[3] + out[4] == 1  # tested or skipped
-        return out[4], np.abs(f).max()
+    class Pair:
+        """The two cells as the time loop sees them: their paths tracked from rest at X."""
+
+        def __init__(self, X):
+            self.X, self.last, self.path = X, np.zeros((6, 2)), np.zeros(2)
+            self.clearance = np.full(1, -np.inf)
+
+        def step(self, u):
+            """The step's tracking, then one evaluation; returns (skipped, largest force)."""
+            search.track_moves(u, np.zeros((6, 2)), self.last, np.arange(6), np.inf, np.zeros(2), self.path)
+            f = np.zeros((6, 2))
+            none = np.full(1, -1)
+            out = contact_forces(u, self.X, np.zeros((6, 2)), np.array([0]), np.array([1]), none, np.ones(1, bool),
+                                 np.ones(1), np.arange(6).reshape(2, 3), np.ones(6, bool), np.ones(1, bool),
+                                 np.ones(1, bool), np.ones(6), 0.0, 1.0, self.path, self.clearance, 1e-12, f)
+            assert out[3] + out[4] == 1  # tested or skipped
+            return out[4], np.abs(f).max()
 
     # Hypotenuses parallel, 1 um apart along x (0.71 um across): rejected with that gap, then
-    # skipped until the two cells together have moved that far.
-    X, built = triangles(1e-3), np.zeros((6, 2))
-    clearance = np.full(1, -np.inf)
-    assert step(X, built, built, clearance) == (0, 0.0)
-    assert clearance[0] == pytest.approx(1e-6 / np.sqrt(2) - 1e-12, rel=1e-9)  # less the slack
-    u = built.copy()
+    # skipped until the two cells' paths together reach that far.
+    at_rest = np.zeros((6, 2))
+    pair = Pair(triangles(1e-3))
+    assert pair.step(at_rest) == (0, 0.0)
+    assert pair.clearance[0] == pytest.approx(1e-6 / np.sqrt(2) - 1e-12, rel=1e-9)  # less the slack
+    u = at_rest.copy()
     u[3:, 0] = -0.3e-6  # towards the first
-    assert step(X, u, built, clearance)[0] == 1
+    assert pair.step(u)[0] == 1
     u[:3, 0] = 0.45e-6
-    assert step(X, u, built, clearance)[0] == 0  # 0.75 um of moves: tested again (still apart)
+    assert pair.step(u)[0] == 0  # 0.75 um of paths: tested again (still apart)
     # One corner alone moving counts: the far corner of the second cell, 0.8 um in.
-    clearance[:] = -np.inf
-    assert step(X, built, built, clearance)[0] == 0
-    u = built.copy()
+    pair = Pair(triangles(1e-3))
+    assert pair.step(at_rest)[0] == 0
+    u = at_rest.copy()
     u[4] = [-0.8e-6, 0.0]  # the second cell's node 1 (at x = 1.001 mm, y = 1 mm)
-    assert step(X, u, built, clearance)[0] == 0
+    assert pair.step(u)[0] == 0
     # A move away counts as much as one back: the first cell moves 0.6 um away (rejected with a
-    # gap of 1.6 um along x, 1.13 um across; its clearance less that move), then 1.7 um back,
-    # 1.1 um from where the list was built and 0.1 um into the second cell: tested, and pushed.
-    clearance[:] = -np.inf
-    u = built.copy()
+    # gap of 1.6 um along x, 1.13 um across, when its path is 0.6 um), then 1.7 um back, 1.1 um
+    # from where it started and 0.1 um into the second cell: a path of 2.3 um, tested, pushed.
+    pair = Pair(triangles(1e-3))
+    u = at_rest.copy()
     u[:3, 0] = -0.6e-6
-    assert step(X, u, built, clearance) == (0, 0.0)
-    assert clearance[0] == pytest.approx(1.6e-6 / np.sqrt(2) - 0.6e-6 - 1e-12, rel=1e-9)
+    assert pair.step(u) == (0, 0.0)
+    assert pair.clearance[0] == pytest.approx(0.6e-6 + 1.6e-6 / np.sqrt(2) - 1e-12, rel=1e-9)
     u[:3, 0] = 1.1e-6
-    skipped, force = step(X, u, built, clearance)
+    skipped, force = pair.step(u)
     assert skipped == 0 and force > 0.0
+    # Back and forth by less than the gap each way, the path adds up: 0.3 um out, back and out
+    # again (0.9 um of path, never more than 0.3 um from the start) has the pair tested again.
+    pair = Pair(triangles(1e-3))
+    assert pair.step(at_rest)[0] == 0
+    u = at_rest.copy()
+    for shift, skipped in ((0.3e-6, 1), (0.0, 1), (0.3e-6, 0)):
+        u[:3, 0] = shift
+        assert pair.step(u)[0] == skipped
     # Sharing the hypotenuse's line, touching at rest: rejected, then skipped while at rest.
-    X = triangles(0.0)
-    clearance = np.full(1, -np.inf)
-    assert step(X, built, built, clearance) == (0, 0.0) and clearance[0] == 0.0
-    assert step(X, built, built, clearance)[0] == 1
-    u = built.copy()
+    pair = Pair(triangles(0.0))
+    assert pair.step(at_rest) == (0, 0.0) and pair.clearance[0] == 0.0
+    assert pair.step(at_rest)[0] == 1
+    u = at_rest.copy()
     u[4, 1] = 1e-200  # any change of a node's u
-    assert step(X, u, built, clearance)[0] == 0
+    assert pair.step(u)[0] == 0
     # An inverted cell (clockwise): its sides' gaps bound nothing, so the pair never waits.
-    X = triangles(1e-3)[[0, 2, 1, 3, 4, 5]]
-    clearance = np.full(1, -np.inf)
-    step(X, built, built, clearance)
-    assert clearance[0] <= 0.0  # no positive clearance: it waits at most while nothing moves
+    pair = Pair(triangles(1e-3)[[0, 2, 1, 3, 4, 5]])
+    pair.step(at_rest)
+    assert pair.clearance[0] <= 0.0  # no positive clearance: it waits at most while nothing moves

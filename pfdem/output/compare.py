@@ -34,7 +34,7 @@ MACHINE_KEYS = ("wall_time_s", "stepping_time_s", "cell_steps_per_s", "timing.",
 #: cells at rest), summed over the ranks: they depend on the partition.
 PER_RANK_KEYS = ("active_set.skipped_cell_steps_fraction", "contact.additions", "contact.max_candidate_pairs",
                  "contact.pair_evaluations",
-                 "contact.pairs_skipped_apart", "contact.rebuilds")
+                 "contact.pairs_skipped_apart", "contact.rebuilds", "contact.refreshes")
 #: summary.json keys that are sums of each rank's share of a total: equal to round-off only.
 SUMMED_KEYS = ("energy.", "fracture.crack_length_m.", "fracture.damaged_length_m.", "fracture.intergranular_fraction",
                "fracture.intergranular_fraction_outside_crushed", "fracture.grain_boundary_debonded_fraction",

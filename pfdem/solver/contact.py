@@ -22,14 +22,17 @@ of several bodies searches from the start). Then, each step:
    evaluates every edge between them, so it decides its mask alone; the new faces act
    the step after the damage completes, on every rank at once);
 2. the candidate list of cell pairs (:mod:`pfdem.solver.search`, a node of one cell in
-   the other's box grown by the margin) is rebuilt when a node of the layer moved more
-   than half the search margin since the last build, and extended by the pairs of the
-   cells that join the layer when the masks change (searched through the bins of the last
-   build's layer, :class:`pfdem.solver.search.LayerBins`, and against the cells added
-   since);
+   the other's box grown by the margin) is extended by the pairs of the cells that join
+   the layer when the masks change, and by the pairs of the cells that moved more than
+   half the search margin since they were last searched (the fast ones: each is searched
+   again from where it is now). Both searches read the bins of the last build's layer
+   (:class:`pfdem.solver.search.LayerBins`) and test directly the few cells added or
+   searched again since. The list is rebuilt when those exceed a share of the layer
+   (:attr:`Contact.DIRECT_SHARE`): one fragment flying through the layer no longer
+   rebuilds the whole list every few steps;
 3. the compiled kernel evaluates every candidate pair, except those it has found apart
-   by more than their cells have moved since (each cell's largest move since the build
-   is a by-product of step 2's staleness check; see :func:`kernels.contact_forces`).
+   by more than their cells have travelled since (each cell's path length is a
+   by-product of step 2's staleness check; see :func:`kernels.contact_forces`).
 
 Parallel: a pair is kept by the ranks that hold both its cells and own one of them;
 it is evaluated identically there and each rank applies only the forces on its own
@@ -114,6 +117,16 @@ class Contact:
     #: Pairs found apart are skipped until their cells may have closed the gap (False: every
     #: candidate is evaluated every step, as the tests compare).
     skip_apart = True
+    #: Cells that move more than half the margin are searched again alone (False: the whole list
+    #: is rebuilt, as the tests compare).
+    refresh_fast_cells = True
+    #: The list is rebuilt once the cells tested directly by each search (added to the layer or
+    #: searched again since the build) would exceed this share of the layer: each extension
+    #: costs in proportion to them, a rebuild in proportion to the layer.
+    DIRECT_SHARE = 1.0 / 16.0
+    #: When a cell has moved half the margin, every cell of the layer that has moved this share
+    #: of it is searched again with it (searched one by one, they would each cost a search).
+    BATCH = 0.25
 
     def __init__(self, scene: Scene, model: Model, part: Partition, comm: MPI.Comm):
         c = scene.contact
@@ -129,6 +142,7 @@ class Contact:
         self.on = self.enabled and part.bodies > 1
         self.rebuilds = 0
         self.additions = 0  # searches that only added the pairs of new surface cells
+        self.refreshes = 0  # searches again of the cells that had moved half the margin (no rebuild)
         self.version = 0  # changes of the candidate list (rebuilds and additions)
         self.max_pairs = 0
         self.search_time = 0.0
@@ -167,16 +181,20 @@ class Contact:
         # are a few ulps of the coordinates, the moves' a few ulps of the margin.
         extent = float(np.abs(model.X).max()) if len(model.X) else 0.0
         self.slack = max(1e-6 * self.margin, 64.0 * np.finfo(float).eps * extent)
-        self.moved = np.zeros(ncell)  # each layer cell's largest move since the last build
+        self.moved = np.zeros(ncell)  # each layer cell's largest move since it was searched
+        self.path = np.zeros(ncell)  # a bound on the path each layer cell has travelled (never reset)
         self._setup_parallel(part, comm)
         self.id_span = int(part.cell_id.max(initial=0)) + 1  # pair keys: id_a * span + id_b
-        self.u_built = None
+        self.u_built = None  # the layer's nodes' u when their cells were searched
+        self.u_last = None  # and at the last step's check
         self.layer = None  # the surface layer of the last build (sorted local cells)
         self.bins = None  # that layer binned at the build (search.LayerBins)
         self.added_since_build = np.zeros(0, np.int64)  # the cells the extensions added since
+        self.refreshed = np.zeros(0, np.int64)  # the layer's cells searched again since (sorted)
+        self.fast = np.zeros(0, np.int64)  # the cells this step's check found more than margin / 2 on
         self.new_faces = []  # cells whose free-edge mask changed since the last search
         self.masks_changed = True  # a mask here changed since the last exchange (the first is due)
-        self.move = 0.0  # how far a layer node has moved since the build, at the last check
+        self.move = 0.0  # how far a layer node has moved since it was searched, at the last check (fast ones aside)
         # The cells around each vertex (CSR), for the surface layer of a rebuild.
         verts = part.cell_vertices.ravel()
         order = np.argsort(verts, kind="stable")
@@ -250,29 +268,44 @@ class Contact:
         self.on = total > 0
 
     # ----------------------------------------------------------------- search
-    def local_needs(self, u: np.ndarray) -> tuple[bool, bool]:
+    def local_needs(self, u: np.ndarray) -> tuple[bool, bool, bool]:
         """This rank's share of the step's search decisions, with no communication: whether its
-        list must be rebuilt (no list yet, or a node of the surface layer may have moved half the
-        margin since the build; each cell's move is left in ``moved`` for the force kernel), and
-        whether one of its free-edge masks changed since the last exchange."""
+        list must be rebuilt, whether one of its free-edge masks changed since the last
+        exchange, and whether some of its cells moved more than half the margin since they
+        were last searched (kept in ``fast``, with every cell past :attr:`BATCH` of the margin).
+        Each cell's path grows by its move since the last step (``path``, which the force
+        kernel's skipping of pairs found apart reads). The list is rebuilt when there is none
+        yet, or when searching the fast cells again would make the cells tested directly more
+        than :attr:`DIRECT_SHARE` of the layer."""
         if self.layer is None:
-            return True, self.masks_changed
-        self.move = search.largest_move(u, self.u_built, self.contact_nodes, self.moved)
-        return self.move > 0.5 * self.margin, self.masks_changed
+            return True, self.masks_changed, False
+        self.move, self.fast = search.track_moves(u, self.u_built, self.u_last, self.contact_nodes, 0.5 * self.margin,
+                                                  self.moved, self.path)
+        if not len(self.fast):
+            return False, self.masks_changed, False
+        # With them, every cell past a quarter of the margin: they would be next, one by one.
+        moves = self.moved[self.layer]
+        soon = moves > self.BATCH * self.margin
+        self.fast, self.move = self.layer[soon].astype(np.int64), float(moves[~soon].max(initial=0.0))
+        direct = len(self.added_since_build) + len(self.refreshed) + len(self.fast)
+        rebuild = not self.refresh_fast_cells or direct > self.DIRECT_SHARE * len(self.layer)
+        return rebuild, self.masks_changed, not rebuild
 
     def update(self, u: np.ndarray, rebuild: bool | None = None, masks_changed: bool | None = None) -> None:
         """Keep the candidate list complete: rebuilt when ``rebuild``, else extended by the pairs
-        of the cells that join the surface layer when new faces appear; ghost cells first take
-        their owners' masks when ``masks_changed``.
+        of the cells that join the surface layer when new faces appear and by those of the fast
+        cells of :meth:`local_needs`, searched again; ghost cells first take their owners'
+        masks when ``masks_changed``.
 
-        Called with the two decisions reduced over the ranks (any rank's, see
+        Called with the first two decisions reduced over the ranks (any rank's, see
         :meth:`local_needs`), every rank rebuilds at the same steps and the masks travel only on
-        steps after one changed somewhere. Called with u alone, it decides from this rank's
-        needs and exchanges the masks. Any rebuild gives the same forces: a complete list gives
-        the same forces whatever else it holds (pairs apart add nothing, and every node sums
-        its contact forces in pair-key order)."""
+        steps after one changed somewhere; each rank searches its own fast cells again. Called
+        with u alone, it decides from this rank's needs and exchanges the masks. Any rebuild or
+        extension gives the same forces: a complete list gives the same forces whatever else
+        it holds (pairs apart add nothing, and every node sums its contact forces in pair-key
+        order)."""
         if rebuild is None:
-            rebuild, _ = self.local_needs(u)
+            rebuild, _, _ = self.local_needs(u)
             masks_changed = True
         if self.points is not None and masks_changed:
             ghosts = self.ghost_cells
@@ -280,14 +313,13 @@ class Contact:
             self._exchange_masks()
             self.new_faces.append(ghosts[self.mask[ghosts] != before])
         self.masks_changed = False
-        if rebuild:
+        new_faces = any(len(c) for c in self.new_faces)
+        if rebuild or (new_faces and not self.extend_on_new_faces):
             self._rebuild(u)
-        elif any(len(c) for c in self.new_faces):
-            if self.extend_on_new_faces:
-                self._extend(u, self.move)
-            else:
-                self._rebuild(u)
+        elif new_faces or len(self.fast):
+            self._extend(u, self.move)
         self.new_faces = []
+        self.fast = self.fast[:0]
 
     def _surface_layer(self, faces: np.ndarray) -> np.ndarray:
         """The cells sharing a vertex with these cells (sorted)."""
@@ -341,39 +373,56 @@ class Contact:
         self.layer = layer
         self.contact_nodes = nodes
         self.u_built = u[nodes]
+        self.u_last = self.u_built.copy()
         self.moved[layer] = 0.0  # the moves count from this build
         # The layer binned at its build, and the cells added since (none yet): what an extension
         # searches against (_extend).
         self.bins = search.LayerBins(self.model.X, u, self.model.cell_nodes, layer, 3.0 * self.margin)
         self.added_since_build = np.zeros(0, np.int64)
+        self.refreshed = np.zeros(0, np.int64)
         self.new_faces = []
         self.rebuilds += 1
         self._counted_pairs(start)
 
     def _extend(self, u, move: float) -> None:
-        """Add the pairs of the cells that join the surface layer with the new faces. A pair
-        found now stays complete while its nodes move less than half its margin from now; the
-        layer's nodes may already have moved ``move`` since the build, and the staleness check
-        allows them margin / 2 from there, so the new pairs are searched with margin + 2 move.
+        """Add the pairs of the cells that join the surface layer with the new faces, and of the
+        fast cells, searched again from where they are now. A pair found now stays complete
+        while its nodes move less than half its margin from now; the other cells of the layer
+        may already have moved ``move`` since they were searched, and the staleness check
+        allows them margin / 2 from there, so these pairs are searched with margin + 2 move.
 
-        The cells that join are searched against the layer of the build through its bins
-        (:class:`pfdem.solver.search.LayerBins`: only the bins around them are read), and
-        against the cells added since the build, which are few, directly: the same pairs as a
-        search of the whole layer, at a cost that grows with the cells that join."""
+        The cells searched are looked up in the bins of the build's layer
+        (:class:`pfdem.solver.search.LayerBins`: only the bins around them are read; a cell of
+        the layer has moved at most ``move`` from its place there, unless it was searched
+        again since), and tested directly against the cells added or searched again since the
+        build, which are few: the same pairs as a search of the whole layer, at a cost that
+        grows with the cells searched."""
         start = time.perf_counter()
         m = self.model
-        grown = self._surface_layer(np.unique(np.concatenate(self.new_faces)))
-        added = grown[~sorted_member(self.layer, grown)]
-        if len(added):
+        faces = [c for c in self.new_faces if len(c)]
+        added = self.layer[:0]
+        if faces:
+            grown = self._surface_layer(np.unique(np.concatenate(faces)))
+            added = grown[~sorted_member(self.layer, grown)]
+            self.additions += 1
+        fast = self.fast
+        if len(fast):  # their moves count from here
+            rows = self._node_rows(fast)
+            self.u_built[rows] = u[self.contact_nodes[rows]]
+            self.moved[fast] = 0.0
+            self.refreshes += 1
+        searched = np.concatenate([added, fast])
+        if len(searched):
             margin = self.margin + 2.0 * move
             X, cn = m.X, m.cell_nodes
             # Against the layer of the build, both ways.
-            a1, b1 = self.bins.pairs(X, u, cn, added, margin, move)
-            # Among the cells added since the build and these: nodes of these against all of them,
-            # nodes of all of them against these.
-            recent = np.concatenate([self.added_since_build, added])
+            a1, b1 = self.bins.pairs(X, u, cn, searched, margin, move)
+            # Among the cells tested directly and these: nodes of these against all of them, nodes
+            # of all of them against these.
+            direct = np.union1d(self.added_since_build, self.refreshed)
+            recent = np.concatenate([direct[~np.isin(direct, searched)], searched])
             _, x, local = self._layer_positions(recent, u)
-            new = np.arange(len(self.added_since_build), len(recent))
+            new = np.arange(len(recent) - len(searched), len(recent))
             new_nodes = local[new].ravel()
             every = local.ravel()
             i2, j2 = search.candidate_pairs(x, new_nodes, new_nodes // 3, np.arange(len(recent)), local, margin)
@@ -388,14 +437,30 @@ class Contact:
                 for name, value in self._pair_data(a, b).items():
                     setattr(self, name, splice(getattr(self, name), pos, value))
                 self.pair_key = splice(self.pair_key, pos, key)
+        if len(added):
             self.layer = splice(self.layer, np.searchsorted(self.layer, added), added)
-            self.added_since_build = recent
+            self.added_since_build = np.concatenate([self.added_since_build, added])
             new_layer_nodes = m.cell_nodes[added].ravel()
             self.contact_nodes = np.concatenate([self.contact_nodes, new_layer_nodes])
             self.u_built = np.concatenate([self.u_built, u[new_layer_nodes]])
+            self.u_last = np.concatenate([self.u_last, u[new_layer_nodes]])
             self.moved[added] = 0.0  # their moves count from now (the others' reference stays)
-        self.additions += 1
+        if len(fast):
+            self.refreshed = np.union1d(self.refreshed, fast)
         self._counted_pairs(start)
+
+    def _node_rows(self, cells) -> np.ndarray:
+        """Where these layer cells' nodes are in ``contact_nodes`` (three each: the build's layer
+        in its sorted order, then the cells added since in the order they came)."""
+        nbuilt = len(self.contact_nodes) - 3 * len(self.added_since_build)
+        built = self.contact_nodes[0:nbuilt:3] // 3  # node 3c is cell c's first
+        first = np.empty(len(cells), np.int64)
+        in_build = sorted_member(built, cells)
+        first[in_build] = 3 * np.searchsorted(built, cells[in_build])
+        order = np.argsort(self.added_since_build)
+        later = np.searchsorted(self.added_since_build, cells[~in_build], sorter=order)
+        first[~in_build] = nbuilt + 3 * order[later]
+        return (first[:, None] + np.arange(3)).ravel()
 
     def _counted_pairs(self, start: float) -> None:
         self.version += 1
@@ -412,7 +477,7 @@ class Contact:
             self.clearance.fill(-np.inf)
         potential, dissipated, unmirrored, tested, skipped = contact_forces(
             u, m.X, du, self.pair_a, self.pair_b, self.pair_bond, self.bond_active, self.pair_kappa, m.cell_nodes,
-            m.is_advanced, self.counted, self.trusted, self.mass, self.friction, dt, self.moved, self.clearance,
+            m.is_advanced, self.counted, self.trusted, self.mass, self.friction, dt, self.path, self.clearance,
             self.slack, f)
         self.unmirrored += unmirrored  # checked collectively by the stepper
         self.evaluated += tested
@@ -439,6 +504,7 @@ class Contact:
 
         return {"model": self.name, "released_edges": red(released), "max_candidate_pairs": red(self.max_pairs),
                 "rebuilds": red(self.rebuilds, MPI.MAX), "additions": red(self.additions, MPI.MAX),
+                "refreshes": red(self.refreshes, MPI.MAX),
                 "search_time_s": red(self.search_time, MPI.MAX), "pair_evaluations": red(self.evaluated),
                 "pairs_skipped_apart": red(self.skipped)}
 

@@ -6,9 +6,10 @@ box, grown by the search margin, overlaps; each free node then looks only at the
 of its own bin. The bin size is the mean grown box (a box covers a few bins; the bins
 stay about one cell each on a graded mesh). A pair (node, cell) is a candidate when the
 node lies in the grown box of a cell other than its own. The list stays complete while no node has
-moved more than half the
-margin since it was built (two objects approach by at most twice that), so it is
-rebuilt only then, or when the set of free edges changes.
+moved more than half the margin since it was found (two objects approach by at most twice
+that): a cell that moves further is searched again on its own
+(:meth:`pfdem.solver.contact.Contact.update`), and the whole list is rebuilt when too many
+have been.
 """
 
 from __future__ import annotations
@@ -109,24 +110,50 @@ def positions(X: np.ndarray, u: np.ndarray, cell_nodes: np.ndarray, cells: np.nd
 
 
 @njit(cache=True)
-def largest_move(u: np.ndarray, u_built: np.ndarray, nodes: np.ndarray, moved: np.ndarray) -> float:
-    """max |u[nodes[k]] - u_built[k]|: how far any of the nodes moved since the last build.
-    ``nodes`` holds the three nodes of each cell in turn (node 3c + i of cell c, a mesh with a
-    node per cell corner); each cell's own largest move is left in ``moved[c]``, which is 0
-    only if none of its nodes' u changed at all (a move too small to square is raised to
-    1e-150 there)."""
+def track_moves(u: np.ndarray, u_built: np.ndarray, u_last: np.ndarray, nodes: np.ndarray, limit: float,
+                moved: np.ndarray, path: np.ndarray) -> tuple[float, np.ndarray]:
+    """The step's account of the layer's moves. For each cell c of the layer (``nodes`` holds
+    its three nodes 3c + i in turn; ``u_built`` their u when c was last searched, ``u_last``
+    at the last call):
+
+    - d_c = max_i |u[3c + i] - u_built[3c + i]|, its move since it was searched, left in
+      ``moved[c]``;
+    - path[c] += max(s_c, 2^-50 path[c]) with s_c = max_i |u[3c + i] - u_last[3c + i]| when a
+      node's u changed (a move too small to square counts 1e-150): a bound on the length of
+      the path any point of the triangle has travelled, which grows whenever it moves; then
+      ``u_last`` takes u.
+
+    Returns the largest d_c of the cells with d_c <= ``limit``, and the cells with d_c >
+    ``limit`` (the fast ones)."""
+    ncell = len(nodes) // 3
+    fast = np.empty(ncell, np.int64)
+    nfast = 0
     worst = 0.0
-    for j in range(len(nodes) // 3):
+    for j in range(ncell):
         most = 0.0
+        step = 0.0
         changed = False
         for k in range(3 * j, 3 * j + 3):
             i = nodes[k]
-            dx, dy = u[i, 0] - u_built[k, 0], u[i, 1] - u_built[k, 1]
+            ux, uy = u[i, 0], u[i, 1]
+            dx, dy = ux - u_built[k, 0], uy - u_built[k, 1]
             most = max(most, dx * dx + dy * dy)
-            changed = changed or dx != 0.0 or dy != 0.0
-        worst = max(worst, most)
-        moved[nodes[3 * j] // 3] = np.sqrt(max(most, 1e-300)) if changed else 0.0
-    return np.sqrt(worst)
+            sx, sy = ux - u_last[k, 0], uy - u_last[k, 1]
+            if sx != 0.0 or sy != 0.0:
+                changed = True
+                step = max(step, sx * sx + sy * sy)
+                u_last[k, 0], u_last[k, 1] = ux, uy
+        c = nodes[3 * j] // 3
+        d = np.sqrt(most)
+        moved[c] = d
+        if changed:
+            path[c] += max(np.sqrt(max(step, 1e-300)), path[c] * 2.0 ** -50)
+        if d > limit:
+            fast[nfast] = c
+            nfast += 1
+        else:
+            worst = max(worst, d)
+    return worst, fast[:nfast]
 
 
 def brute_force_pairs(x: np.ndarray, node_list: np.ndarray, node_cell: np.ndarray, cell_list: np.ndarray,

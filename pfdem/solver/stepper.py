@@ -10,7 +10,7 @@ all ranks once (:mod:`pfdem.solver.timestep`). The energies (:mod:`pfdem.solver.
 sum the external work on the borehole wall, the dissipation of damage, damping and friction.
 
 Each step makes one ghost exchange (u) and, for the JWL load or with contact, one
-reduction of four integers: the borehole area and contact's search decisions, so that
+reduction of five integers: the borehole area and contact's search decisions, so that
 every rank rebuilds its candidate list at the same steps and the free-edge masks travel
 only after one changed (:meth:`Simulation.step_reduction`). Until the first edge is fully
 damaged, contact adds one reduction per step (whether to switch on). A serial run makes no
@@ -168,27 +168,28 @@ class Simulation:
         """Contact's candidate list, kept current; a new list's cells join the active set.
         ``needs``: the search decisions of :meth:`step_reduction` (none: this rank's own)."""
         before = self.contact.version
-        self.contact.update(u, *needs)
+        self.contact.update(u, *needs[:2])
         if self.active.on and self.contact.version != before:
             self.active.sources(np.concatenate([self.contact.pair_a, self.contact.pair_b]))
 
-    def step_reduction(self, u: np.ndarray,
-                       contact_needs: tuple[bool, bool] | None = None) -> tuple[float, tuple[bool, bool] | None]:
-        """The step's one reduction: the borehole's area (with a JWL load) and contact's two
-        search decisions (rebuild, exchange the masks: each rank's, or-ed), in one Allreduce of
-        four int64. The area is summed exactly: each wall edge's term in units of area_unit, as
-        the high and low parts of int64 sums, so the total is the same to the last bit however
-        the edges are partitioned. Returns the area (0 without a JWL load) and the decisions
-        (None without contact). A serial run, or one with neither, makes no call."""
+    def step_reduction(self, u: np.ndarray, contact_needs: tuple[bool, bool, bool] | None = None
+                       ) -> tuple[float, tuple[bool, bool, bool] | None]:
+        """The step's one reduction: the borehole's area (with a JWL load) and contact's three
+        search decisions (rebuild, exchange the masks, search fast cells again: each rank's,
+        or-ed), in one Allreduce of five int64. The area is summed exactly: each wall edge's
+        term in units of area_unit, as the high and low parts of int64 sums, so the total is
+        the same to the last bit however the edges are partitioned. Returns the area (0
+        without a JWL load) and the decisions (None without contact). A serial run, or one
+        with neither, makes no call."""
         uses_volume = self.load.uses_volume
         hi, lo = self.model.wall.area_units(u, self.scene.geometry.center, self.area_unit) if uses_volume else (0, 0)
         if self.comm.size > 1 and (uses_volume or contact_needs is not None):
-            rebuild, masks = contact_needs if contact_needs is not None else (False, False)
-            buf = np.array([hi, lo, rebuild, masks], np.int64)
+            flags = contact_needs if contact_needs is not None else (False, False, False)
+            buf = np.array([hi, lo, *flags], np.int64)
             self.comm.Allreduce(MPI.IN_PLACE, buf, op=MPI.SUM)
             hi, lo = int(buf[0]), int(buf[1])
             if contact_needs is not None:
-                contact_needs = (bool(buf[2]), bool(buf[3]))
+                contact_needs = tuple(bool(b) for b in buf[2:])
         return (float(hi * 2**32 + lo) * self.area_unit if uses_volume else 0.0), contact_needs
 
     def energies(self, state: StepState) -> Energies:
@@ -319,7 +320,7 @@ class Simulation:
             # An adaptive step is re-estimated when contact starts, when its candidate list changes
             # (its springs are counted at the listed cells' nodes only; the decisions are global)
             # and every RESTEP_EVERY steps.
-            listed_changed = needs is not None and (needs[0] or needs[1])
+            listed_changed = needs is not None and any(needs)
             restep = self.adaptive and not last and (contact.on != was_on or listed_changed
                                                      or (n + 1) % timestep.RESTEP_EVERY == 0
                                                      or self.cut_anywhere())

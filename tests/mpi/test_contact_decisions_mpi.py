@@ -1,10 +1,10 @@
 """Run under `mpirun -n 2`: contact's search decisions are taken together.
 
-Each step the ranks reduce two flags with the borehole area (Simulation.step_reduction):
-whether any rank's candidate list must be rebuilt, and whether any rank's free-edge masks
-changed. So every rank rebuilds at the same steps, and a face that breaks on one rank
-reaches the ghost copies of its cell on the other, while steps with no change anywhere
-send no masks.
+Each step the ranks reduce three flags with the borehole area (Simulation.step_reduction):
+whether any rank's candidate list must be rebuilt, whether any rank's free-edge masks
+changed, and whether any rank searches fast cells again. So every rank rebuilds at the
+same steps, and a face that breaks on one rank reaches the ghost copies of its cell on the
+other, while steps with no change anywhere send no masks.
 """
 
 import sys
@@ -48,8 +48,8 @@ def test_a_face_broken_on_one_rank_reaches_the_ghost_copies_on_the_other():
     sim = Simulation(scene, part, comm)
     contact, m = sim.contact, sim.model
     u = np.zeros((m.nnodes, 2))
-    assert search_step(sim, u) == (True, True)  # the first list, and the first exchange
-    assert search_step(sim, u) == (False, False)  # nothing changed anywhere: no masks sent
+    assert search_step(sim, u) == (True, True, False)  # the first list, and the first exchange
+    assert search_step(sim, u) == (False, False, False)  # nothing changed anywhere: no masks sent
     # Rank 0 alone breaks an edge between two of its own cells that rank 1 holds as ghosts.
     chosen = -1
     if comm.rank == 0:
@@ -61,7 +61,7 @@ def test_a_face_broken_on_one_rank_reaches_the_ghost_copies_on_the_other():
     cells = comm.bcast(cells if comm.rank == 0 else None)
     before = masks_by_cell(contact, part)
     assert before[0][cells[0]] != before[1][cells[0]]  # rank 1's ghost copy is stale
-    assert search_step(sim, u) == (False, True)
+    assert search_step(sim, u) == (False, True, False)
     after = masks_by_cell(contact, part)
     shared = set(after[0]) & set(after[1])
     assert set(cells) <= shared

@@ -4,7 +4,8 @@ The fused cell pass against the separate passes: the ghost exchange follows the 
 fused pass makes, and the deferred drift of an output step is decided from global
 quantities, so both ranks take the same path. Contact's skipping of pairs known to be
 apart against evaluating every candidate: each rank decides from its own copy of the
-pair's two cells, which the ghost exchange keeps equal.
+pair's two cells, which the ghost exchange keeps equal. Contact's fast cells searched again
+against full rebuilds: each rank searches its own.
 """
 
 import sys
@@ -24,12 +25,13 @@ from tests.fragments import twin_runs  # noqa: E402
 comm = MPI.COMM_WORLD
 
 
-def same_both_ways(monkeypatch, owner, switch, t_end):
-    """Run a breaking ring with ``owner.switch`` on and off; assert every output and field agrees
-    to the last bit on every rank, and return the two simulations (on, off)."""
+def same_both_ways(monkeypatch, owner, switch, t_end, mesh_keys=("geometry.h_outer=1.2e-3",)):
+    """Run a breaking ring (coarse unless ``mesh_keys`` say otherwise) with ``owner.switch`` on and
+    off; assert every output and field agrees to the last bit on every rank, and return the two
+    simulations (on, off)."""
     assert comm.size == 2
     work = Path(comm.bcast(tempfile.mkdtemp() if comm.rank == 0 else None))
-    scene = load_scene("paper-baseline", [f"t_end={t_end}", "geometry.h_outer=1.2e-3", "output.every=0.5e-6"])
+    scene = load_scene("paper-baseline", [f"t_end={t_end}", *mesh_keys, "output.every=0.5e-6"])
     mesh = build_mesh(scene) if comm.rank == 0 else None
     runs = twin_runs(work, mesh, scene, lambda on: monkeypatch.setattr(owner, switch, on))
     (a, on), (b, off) = runs[True], runs[False]
@@ -52,3 +54,9 @@ def test_the_fused_cell_pass_changes_no_bit_on_two_ranks(monkeypatch):
 def test_skipping_contact_pairs_apart_changes_no_bit_on_two_ranks(monkeypatch):
     skipping, every = same_both_ways(monkeypatch, Contact, "skip_apart", 3e-6)
     assert comm.allreduce(skipping.contact.skipped) > 0 and comm.allreduce(every.contact.skipped) == 0
+
+
+def test_searching_fast_cells_again_changes_no_bit_on_two_ranks(monkeypatch):
+    """The paper baseline's mesh to 8 us, where a few cells outrun half the search margin."""
+    again, rebuilt = same_both_ways(monkeypatch, Contact, "refresh_fast_cells", 8e-6, mesh_keys=())
+    assert comm.allreduce(again.contact.refreshes) > 0 and comm.allreduce(rebuilt.contact.refreshes) == 0

@@ -13,11 +13,11 @@ from pfdem.solver.kernels.arrays import FAST
 
 
 @njit(inline="always", **FAST)
-def _clearance(gap, reach, slack):
-    """The clearance of a pair found apart by ``gap`` when its cells had moved ``reach``:
-    g - r - slack, the moves the two cells may add before they can touch; raised to 0 when they
-    had not moved at all (r = 0), so that the pair waits while they still have not."""
-    c = gap - reach - slack
+def _deadline(gap, reach, slack):
+    """The clearance of a pair found apart by ``gap`` when its cells' paths summed ``reach``:
+    r + g - slack, the summed path at which they may first touch; raised to 0 when they had
+    not moved at all (r = 0), so that the pair waits while they still have not."""
+    c = reach + (gap - slack)
     return max(c, 0.0) if reach == 0.0 else c
 
 
@@ -25,7 +25,7 @@ def _clearance(gap, reach, slack):
 def contact_forces(u: np.ndarray, X: np.ndarray, du: np.ndarray, pair_a: np.ndarray, pair_b: np.ndarray,
                    pair_bond: np.ndarray, bond_active: np.ndarray, pair_kappa: np.ndarray, cell_nodes: np.ndarray,
                    advanced: np.ndarray, counted: np.ndarray, trusted: np.ndarray, mass: np.ndarray, mu: float,
-                   dt: float, moved: np.ndarray, clearance: np.ndarray, slack: float,
+                   dt: float, path: np.ndarray, clearance: np.ndarray, slack: float,
                    f: np.ndarray) -> tuple[float, float, int, int, int]:
     """Overlap-area penalty contact between triangles (the equations of
     :mod:`pfdem.laws.contact`): each candidate pair of cells not joined by a cohesive edge
@@ -35,18 +35,19 @@ def contact_forces(u: np.ndarray, X: np.ndarray, du: np.ndarray, pair_a: np.ndar
     the two triangles' relative slip at the overlap's centroid, along the tangent of the
     normal force. Forces go to advanced nodes only.
 
-    Pairs known to be apart are skipped. ``moved[c]`` is how far cell c's nodes have moved
-    at most since a fixed reference (the candidate list's build). A pair found apart by a
-    gap g (a lower bound on the distance between its triangles: the boxes' gap, or the
-    separating side's, :func:`pfdem.laws.contact.pair_geometry`) while its cells had moved
-    r = moved[a] + moved[b] keeps ``clearance[q] = g - r - slack``. Later, a node has moved at
-    most moved[c] + its moved at the check from where it was then, so while
-    moved[a] + moved[b] < clearance[q] the triangles are still more than ``slack`` apart: the
-    pair would be rejected again, and it is not evaluated (the results are the same to the
-    last bit). ``slack`` covers the rounding of the positions and the moves. A pair rejected
-    while neither cell had moved (r = 0: cells at rest, or touching at a shared corner) keeps
-    a clearance of at least 0, and is skipped while they still have not moved: its nodes
-    are where they were, and the test would give the same answer (:func:`_clearance`).
+    Pairs known to be apart are skipped. ``path[c]`` bounds the length of the path any point
+    of cell c has travelled (it only grows, and grows whenever a node of c moves:
+    :func:`pfdem.solver.search.track_moves`). A pair found apart by a gap g (a lower bound on
+    the distance between its triangles: the boxes' gap, or the separating side's,
+    :func:`pfdem.laws.contact.pair_geometry`) when its paths summed r = path[a] + path[b]
+    keeps ``clearance[q] = r + g - slack``. Since then the two triangles have closed the
+    distance by at most path[a] + path[b] - r, so while path[a] + path[b] < clearance[q]
+    they are still more than ``slack`` apart: the pair would be rejected again, and it is not
+    evaluated (the results are the same to the last bit). ``slack`` covers the rounding of
+    the positions and the paths. A pair rejected while neither cell had moved (r = 0: cells
+    at rest, or touching at a shared corner) keeps a clearance of at least 0, and is skipped
+    while they still have not moved: its nodes are where they were, and the test would give
+    the same answer (:func:`_deadline`).
 
     Returns the penalty energy and the friction dissipation of the counted pairs, how many
     overlapping pairs are not ``trusted`` (their other owner does not hold both cells: a
@@ -67,7 +68,7 @@ def contact_forces(u: np.ndarray, X: np.ndarray, du: np.ndarray, pair_a: np.ndar
         if pair_bond[q] >= 0 and bond_active[pair_bond[q]]:
             continue
         ca, cb = np.uint64(pair_a[q]), np.uint64(pair_b[q])
-        reach = moved[ca] + moved[cb]
+        reach = path[ca] + path[cb]
         if reach < clearance[q] or (reach == 0.0 and clearance[q] == 0.0):
             skipped += 1
             continue
@@ -87,16 +88,16 @@ def contact_forces(u: np.ndarray, X: np.ndarray, du: np.ndarray, pair_a: np.ndar
         bx0, bx1 = min(b0x, b1x, b2x), max(b0x, b1x, b2x)
         by0, by1 = min(b0y, b1y, b2y), max(b0y, b1y, b2y)
         if ax1 <= bx0 or bx1 <= ax0 or ay1 <= by0 or by1 <= ay0:
-            clearance[q] = _clearance(max(bx0 - ax1, ax0 - bx1, by0 - ay1, ay0 - by1), reach, slack)
+            clearance[q] = _deadline(max(bx0 - ax1, ax0 - bx1, by0 - ay1, ay0 - by1), reach, slack)
             continue
         gap, area = pair_geometry(a0x, a0y, a1x, a1y, a2x, a2y, b0x, b0y, b1x, b1y, b2x, b2y, grad, cen, acc)
         if gap >= 0.0:
             # The side's gap bounds the distance only if both cells are ccw (not inverted).
             ccw = counterclockwise(a0x, a0y, a1x, a1y, a2x, a2y) and counterclockwise(b0x, b0y, b1x, b1y, b2x, b2y)
-            clearance[q] = _clearance(gap, reach, slack) if ccw else -np.inf
+            clearance[q] = _deadline(gap, reach, slack) if ccw else -np.inf
             continue
         if area <= 0.0:
-            clearance[q] = _clearance(0.0, reach, slack)
+            clearance[q] = _deadline(0.0, reach, slack)
             continue
         if not trusted[q]:
             untrusted += 1
