@@ -238,6 +238,8 @@ def cmd_run(args: argparse.Namespace, petsc_args: list[str]) -> int:
     scene, comm, mesh, part, t_mesh, t_part = prepare(args, petsc_args, base_dir, stamped)
     say = speaker(args.quiet, comm)
     sim = Simulation(scene, part, comm)  # refuses a run over solver.max_steps: nothing written yet
+    if saved is not None:
+        checkpoint.check_state(out, sim)  # refuses a checkpoint of another build: nothing opened yet
     if saved is None:
         write_scene(out, scene, comm)
     say(f"pfdem {__version__}: scene '{scene.name}' on {comm.size} rank(s): "

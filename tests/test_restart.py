@@ -115,6 +115,32 @@ def test_a_checkpoint_of_another_pfdem_version_is_refused(checkpointed, tmp_path
     assert listing(other) == before
 
 
+#: ``pfdem ARGS`` from a build whose contact state has one attribute more than the build that
+#: wrote the checkpoint (as a new feature adds one, under the same version).
+NEWER_BUILD = """
+import sys
+from pfdem.solver.contact import Contact
+built = Contact.__init__
+def with_more_state(self, *args):
+    built(self, *args)
+    self.newer_state = 0
+Contact.__init__ = with_more_state
+from pfdem.cli import main
+raise SystemExit(main(sys.argv[1:]))
+"""
+
+
+def test_a_checkpoint_of_another_build_lacking_state_of_this_one_is_refused(checkpointed, tmp_path):
+    """Restored, the new attribute would keep what the new run built, not what the killed run had."""
+    other = tmp_path / "other"
+    subprocess.run(["cp", "-r", str(checkpointed), str(other)], check=True)
+    before = listing(other)
+    r = subprocess.run([sys.executable, "-c", NEWER_BUILD, "run", "--restart", str(other)], capture_output=True,
+                       text=True, env=os.environ.copy(), timeout=600)
+    refused(r, "another build", "Contact.newer_state")
+    assert listing(other) == before
+
+
 def test_a_restart_needs_a_checkpoint_and_its_own_folder(checkpointed, tmp_path):
     plain = tmp_path / "plain"
     assert run_pfdem("run", "paper-baseline", "-o", str(plain), *RING, "--set", "t_end=1e-6").returncode == 0

@@ -25,7 +25,10 @@ bytes), and the stamp as attributes: pfdem's version, the resolved scene, the ra
 the partitioner, the folder relative scene paths start from, and the time and step saved.
 It is written under a temporary name and renamed once complete: a run killed while it
 writes keeps the checkpoint before. A restart is refused (exit 2, nothing written) when the
-stamp differs from the run asked for: another scene, version, rank count or partitioner.
+stamp differs from the run asked for: another scene, version, rank count or partitioner; and
+when the checkpoint lacks an attribute of the new run's state (written by another build of
+the same version, before that attribute existed), which it would leave as the new run built
+it, not as the killed run had it.
 """
 
 from __future__ import annotations
@@ -338,6 +341,64 @@ def read(out: Path, comm: MPI.Comm) -> tuple[object, list[np.ndarray]]:
 def restore(tree: object, blocks: list[np.ndarray], root: dict, modules: tuple[str, ...] = STATE_MODULES) -> dict:
     """Writes the saved state into ``root``'s objects (module docstring); returns the restored root."""
     return Restore(blocks, modules).value(tree, root)
+
+
+def _state_attributes(root: object, modules: tuple[str, ...] = STATE_MODULES) -> dict[str, set[str]]:
+    """{class: the attributes a checkpoint saves} of the live state objects reachable from root,
+    walked as :class:`Capture` walks them (arrays and other values not entered)."""
+    found: dict[str, set[str]] = {}
+    seen: set[int] = set()
+    todo = [root]
+    while todo:
+        x = todo.pop()
+        if id(x) in seen:
+            continue
+        seen.add(id(x))
+        if type(x) in (list, tuple, set):
+            todo += list(x)
+        elif type(x) is dict:
+            todo += list(x.values())
+        elif type(x).__module__.startswith(modules) and not type(x).__module__.startswith(CONSTANT_MODULES) \
+                and hasattr(x, "__dict__") and not isinstance(x, type):
+            skip = getattr(type(x), "not_checkpointed", ())
+            names = {n for n in vars(x) if n not in skip}
+            found.setdefault(type(x).__qualname__, set()).update(names)
+            todo += [getattr(x, n) for n in names]
+    return found
+
+
+def _saved_attributes(enc: object) -> dict[str, set[str]]:
+    """{class: the attributes saved} of every object in an encoded tree."""
+    found: dict[str, set[str]] = {}
+    todo = [enc]
+    while todo:
+        x = todo.pop()
+        if type(x) is tuple and x and x[0] == "o":
+            _, _, _, qualname, attributes = x
+            found.setdefault(qualname, set()).update(attributes)
+            todo += list(attributes.values())
+        elif type(x) in (tuple, list):
+            todo += list(x)
+    return found
+
+
+def check_state(out: Path, sim: Simulation) -> None:
+    """Refuses (exit 2, before any output is opened) a checkpoint that lacks an attribute of the
+    new run's state: written by another build of this version, before the attribute existed,
+    it would leave it as the new run built it, not as the killed run had it. Collective."""
+    import h5py
+
+    kw = {"driver": "mpio", "comm": sim.comm} if sim.comm.size > 1 else {}
+    with h5py.File(out / FILE, "r", locking=False, **kw) as f:
+        tree = _PlainUnpickler(io.BytesIO(f[f"rank{sim.comm.rank}/tree"][:].tobytes())).load()
+    saved = _saved_attributes(tree)
+    missing = sorted(f"{cls}.{n}" for cls, names in _state_attributes(sim).items() if cls in saved
+                     for n in names - saved[cls])
+    if sim.comm.size > 1:  # decided together: a rank that refused alone would leave the others waiting
+        missing = sorted(set().union(*sim.comm.allgather(missing)))
+    if missing:
+        raise SceneError(f"--restart {out}: the checkpoint was written by another build of pfdem {__version__}, "
+                         f"whose state lacks {', '.join(missing[:4])}: run the scene again from the start")
 
 
 # ------------------------------------------------------------------------ in a run
