@@ -67,6 +67,16 @@ def _is_state(obj: object, modules: tuple[str, ...]) -> bool:
     return mod.startswith(modules) and not mod.startswith(CONSTANT_MODULES)
 
 
+def _attribute_names(obj: object) -> list[str]:
+    """The attributes of a state object a checkpoint saves: every one but those its class names
+    in ``not_checkpointed`` (e.g. open files the object opens again in its own ``resume``)."""
+    names = list(getattr(obj, "__dict__", {}))
+    for cls in type(obj).__mro__:
+        names += [s for s in getattr(cls, "__slots__", ()) if s not in ("__dict__", "__weakref__")]
+    skip = getattr(type(obj), "not_checkpointed", ())
+    return [n for n in names if hasattr(obj, n) and n not in skip]
+
+
 def _outermost(a: np.ndarray) -> np.ndarray:
     """The array that owns the memory ``a`` views (a itself when it owns it)."""
     base = a
@@ -140,13 +150,7 @@ class Capture:
         return _KEEP
 
     def _attributes(self, obj: object) -> dict:
-        """Every attribute but those its class names in ``not_checkpointed`` (e.g. open files the
-        object opens again in its own ``resume``)."""
-        names = list(getattr(obj, "__dict__", {}))
-        for cls in type(obj).__mro__:
-            names += [s for s in getattr(cls, "__slots__", ()) if s not in ("__dict__", "__weakref__")]
-        skip = getattr(type(obj), "not_checkpointed", ())
-        return {n: self.value(getattr(obj, n)) for n in names if hasattr(obj, n) and n not in skip}
+        return {n: self.value(getattr(obj, n)) for n in _attribute_names(obj)}
 
 
 class Restore:
@@ -322,15 +326,25 @@ def check(saved: Stamp, wanted: Stamp, out: Path) -> None:
                          f"{'; '.join(diff[:4])})")
 
 
-def read(out: Path, comm: MPI.Comm) -> tuple[object, list[np.ndarray]]:
-    """This rank's saved tree and memory blocks."""
+def _open(out: Path, comm: MPI.Comm):
+    """OUT/checkpoint.h5 open for reading by every rank (collective)."""
     import h5py
 
     kw = {"driver": "mpio", "comm": comm} if comm.size > 1 else {}
-    with h5py.File(out / FILE, "r", locking=False, **kw) as f:
+    return h5py.File(out / FILE, "r", locking=False, **kw)
+
+
+def _tree(f, rank: int) -> object:
+    """Rank ``rank``'s saved object graph, as plain values."""
+    return _PlainUnpickler(io.BytesIO(f[f"rank{rank}/tree"][:].tobytes())).load()
+
+
+def read(out: Path, comm: MPI.Comm) -> tuple[object, list[np.ndarray]]:
+    """This rank's saved tree and memory blocks."""
+    with _open(out, comm) as f:
         me = f"rank{comm.rank}"
         sizes = f[f"{me}/sizes"][:]
-        tree = _PlainUnpickler(io.BytesIO(f[f"{me}/tree"][:].tobytes())).load()
+        tree = _tree(f, comm.rank)
         buffers = f[f"{me}/buffers"][:]
     ends = np.cumsum(sizes[1:])
     # Each block copied into memory of its own: aligned for any dtype, as the saved block was.
@@ -358,10 +372,8 @@ def _state_attributes(root: object, modules: tuple[str, ...] = STATE_MODULES) ->
             todo += list(x)
         elif type(x) is dict:
             todo += list(x.values())
-        elif type(x).__module__.startswith(modules) and not type(x).__module__.startswith(CONSTANT_MODULES) \
-                and hasattr(x, "__dict__") and not isinstance(x, type):
-            skip = getattr(type(x), "not_checkpointed", ())
-            names = {n for n in vars(x) if n not in skip}
+        elif _is_state(x, modules):
+            names = _attribute_names(x)
             found.setdefault(type(x).__qualname__, set()).update(names)
             todo += [getattr(x, n) for n in names]
     return found
@@ -386,11 +398,8 @@ def check_state(out: Path, sim: Simulation) -> None:
     """Refuses (exit 2, before any output is opened) a checkpoint that lacks an attribute of the
     new run's state: written by another build of this version, before the attribute existed,
     it would leave it as the new run built it, not as the killed run had it. Collective."""
-    import h5py
-
-    kw = {"driver": "mpio", "comm": sim.comm} if sim.comm.size > 1 else {}
-    with h5py.File(out / FILE, "r", locking=False, **kw) as f:
-        tree = _PlainUnpickler(io.BytesIO(f[f"rank{sim.comm.rank}/tree"][:].tobytes())).load()
+    with _open(out, sim.comm) as f:
+        tree = _tree(f, sim.comm.rank)
     saved = _saved_attributes(tree)
     missing = sorted(f"{cls}.{n}" for cls, names in _state_attributes(sim).items() if cls in saved
                      for n in names - saved[cls])
