@@ -327,6 +327,44 @@ def test_the_blocked_edge_pass_is_the_edge_by_edge_pass_to_the_bit(current_frame
     assert (blocked["point_force"].reshape(-1, 4)[far] == 0.0).all()
 
 
+def test_shut_broken_edges_stay_on_the_vectorised_path_and_only_open_ones_take_the_full_law():
+    """A fully damaged edge that is shut at a point carries only the normal penalty K_n <-d_n>,
+    however far it is sheared: its damage cannot grow (D = max(D, D_trial) = 1) and it does not
+    leave the kernel, so the block's screen keeps it on the vectorised loop (late in a blast
+    nearly every listed edge is one). The screen sends down the full law a point beyond strength
+    that is not fully damaged, and a fully damaged edge open at both points (it is released)."""
+    ne = 5
+    L, kn, ks, tn0, ts0 = 1e-4, 2e15, 1e15, 30e6, 60e6
+    normal = np.tile([0.0, 1.0], (ne, 1))
+    tangent = np.tile([1.0, 0.0], (ne, 1))
+    node_a = np.column_stack([4 * np.arange(ne), 4 * np.arange(ne) + 1])
+    node_b = node_a + 2
+    shear, shut, opened = 5 * ts0 / ks, -1e-9, 1e-9  # shear five times beyond strength
+    jumps = {  # (d_n, d_s) at the two points, and the damage there
+        "broken, shut and sheared": ((shut, shear), (shut, shear), (1.0, 1.0)),
+        "broken, shut at one point": ((shut, shear), (opened, shear), (1.0, 1.0)),
+        "broken and open": ((opened, shear), (opened, 0.0), (1.0, 1.0)),
+        "one point softening beyond strength": ((shut, shear), (shut, shear), (0.5, 1.0)),
+        "intact below strength": ((shut, 0.1 * ts0 / ks), (opened, 0.0), (0.0, 0.0)),
+    }
+    u = np.zeros((4 * ne, 2))
+    damage = np.zeros(2 * ne)
+    for e, ((n0, s0), (n1, s1), d) in enumerate(jumps.values()):
+        u[node_b[e, 0]] = (s0, n0)
+        u[node_b[e, 1]] = (s1, n1)
+        damage[2 * e: 2 * e + 2] = d
+    scratch = np.empty((6, cohesive.EDGE_BLOCK))
+    hard = np.zeros(cohesive.EDGE_BLOCK, np.bool_)
+    cohesive._edge_jumps(u, node_a, node_b, 0, ne, scratch)
+    cohesive._elastic_edges(0, ne, normal.reshape(-1), tangent.reshape(-1), np.full(ne, L), True,
+                            np.tile([kn, ks], ne).astype(float), np.zeros(ne, np.int8),
+                            (tn0, ts0, 0.0, tn0, ts0, 0.0), False, damage, np.zeros(2 * ne), np.zeros(2 * ne),
+                            np.zeros(4 * ne), np.zeros(2 * ne), *scratch, hard, 0.25)
+    assert dict(zip(jumps, hard[:ne])) == {
+        "broken, shut and sheared": False, "broken, shut at one point": False, "broken and open": True,
+        "one point softening beyond strength": True, "intact below strength": False}
+
+
 def test_current_frame_cohesive_edge_is_blind_to_rigid_rotation():
     rng = np.random.default_rng(8)
     X, n, t = edge_pair(rng)

@@ -124,10 +124,13 @@ def _elastic_edges(first, count, normal, tangent, length, current_frame, stiffne
     """The forces and separations of :func:`cohesive_forces` for edges first .. first + count - 1
     at their present damage, from their :func:`_edge_jumps` (jx0 .. hy). On return jx0, jy0,
     jx1, jy1 hold the previous separations (d_n, d_s at points 0 and 1) and ``hard[j]`` says
-    whether the edge needs the damage path: beyond strength at a point
+    whether the edge needs the damage path: beyond strength at a point not yet fully damaged
     (:func:`pfdem.laws.cohesive.beyond_strength`, with the Mohr-Coulomb shear strength), fully
-    damaged, damaged with friction on (its faces' Coulomb traction needs the full law), or
-    separated beyond its reach at a point, |d|^2 > ``reach2`` L^2.
+    damaged and open at both points (d_n >= 0: it leaves the kernel), damaged with friction on
+    (its faces' Coulomb traction needs the full law), or separated beyond its reach at a point,
+    |d|^2 > ``reach2`` L^2. A fully damaged edge shut at a point stays here however far it is
+    sheared: its damage cannot grow (D = max(D, D_trial) = 1), so the full law would form the same
+    values; late in a blast nearly every listed edge is one.
     ``strengths`` are the (t_n0, t_s0, tan phi) of law rows 0 and 1 (of a table of one or two
     rows), picked by ``law[e]`` (a read from the table through law[e] would stop the
     vectorisation: its bounds are unknown). ``normal``, ``tangent``,
@@ -168,9 +171,10 @@ def _elastic_edges(first, count, normal, tangent, length, current_frame, stiffne
         tn0 = tn0_b if second else tn0_a
         ts0 = ts0_b if second else ts0_a
         tan_phi = phi_b if second else phi_a
-        hard[jj] = (kn * max(n0, 0.0) > tn0) | (kn * max(n1, 0.0) > tn0) | (
-            ks * abs(s0) > shear_strength(n0, kn, ts0, tan_phi)) | (
-            ks * abs(s1) > shear_strength(n1, kn, ts0, tan_phi)) | ((d0 >= 1.0) & (d1 >= 1.0)) | (
+        beyond0 = (kn * max(n0, 0.0) > tn0) | (ks * abs(s0) > shear_strength(n0, kn, ts0, tan_phi))
+        beyond1 = (kn * max(n1, 0.0) > tn0) | (ks * abs(s1) > shear_strength(n1, kn, ts0, tan_phi))
+        full = (d0 >= 1.0) & (d1 >= 1.0)
+        hard[jj] = (beyond0 & (d0 < 1.0)) | (beyond1 & (d1 < 1.0)) | (full & (n0 >= 0.0) & (n1 >= 0.0)) | (
             friction & ((d0 > 0.0) | (d1 > 0.0))) | far
 
 
@@ -230,10 +234,10 @@ def cohesive_forces(u: np.ndarray, active: np.ndarray, node_a: np.ndarray, node_
 
     The listed edges go in blocks of consecutive ids. Each block's separations and forces are
     first computed at the present damage by one vectorised loop (:func:`_elastic_edges`); the
-    edges it finds beyond strength at a point, or fully damaged, are then redone one by one
-    with the full law. A run of fewer than ``SHORT_RUN`` consecutive edges goes edge by edge
-    with the full law. Every value is formed by the same operations either way, so the
-    results are those of an edge-by-edge pass to the bit.
+    edges it finds beyond strength at a point that is not fully damaged, or fully damaged and
+    open, are then redone one by one with the full law. A run of fewer than ``SHORT_RUN``
+    consecutive edges goes edge by edge with the full law. Every value is formed by the same
+    operations either way, so the results are those of an edge-by-edge pass to the bit.
     """
     dissipated = 0.0
     became_full = 0
