@@ -81,8 +81,15 @@ def test_a_cell_that_outruns_the_margin_is_searched_again_alone_and_meets_what_i
     flyer = int(np.flatnonzero(on_face)[0])
     u = np.random.default_rng(4).uniform(-1, 1, u.shape) * 0.15 * margin  # at most 0.21 margin
     u[m.cell_nodes[flyer]] = [0.55e-3, 0.0]
+    listed, version = contact.pair_key.copy(), contact.version
     contact.update(u)
     assert (contact.rebuilds, contact.refreshes) == (1, 1)
+    # What the list of the version before lacks: exactly the pairs the search added.
+    a, b = contact.pairs_added_since(version)
+    added = np.setdiff1d(contact.pair_key, listed)
+    assert len(added) > 0 and np.array_equal(np.sort(contact._canonical_pairs(a, b)[2]), added)
+    a, b = contact.pairs_added_since(version - 1)  # two changes behind: every listed pair
+    assert np.array_equal(a, contact.pair_a) and np.array_equal(b, contact.pair_b)
     # On by 0.49 margin: 0.011 mm into the second block's face at x = 2.6 mm.
     u[m.cell_nodes[flyer]] = [0.55e-3 + 0.49 * margin, 0.0]
     contact.update(u)
@@ -268,6 +275,30 @@ def test_searching_fast_cells_again_gives_the_forces_of_full_rebuilds(tmp_path, 
     (a, sa), (b, sb) = runs[True], runs[False]
     ca, cb = sa.contact, sb.contact
     assert ca.refreshes > 0 and cb.refreshes == 0 and ca.rebuilds < cb.rebuilds
+    for name in ("energy.csv", "gauges.csv", "load.csv", "fields.h5"):
+        assert (a / name).read_bytes() == (b / name).read_bytes(), name
+    assert np.array_equal(sa.u, sb.u) and np.array_equal(sa.v, sb.v)
+
+
+def test_flagging_only_the_cells_of_added_pairs_gives_the_forces_of_flagging_every_pair(tmp_path, monkeypatch):
+    """The fused cell pass adds contact forces on the cells flagged as listed in a pair. When the
+    list changes, the stepper flags the cells of the pairs the change added (an extension adds,
+    never removes), not every listed pair again: over the paper baseline to 8 us, with its
+    rebuilds, extensions and fast cells searched again, the run is the same to the last bit as
+    one that flags every listed pair at each change."""
+    from pfdem.mesh import build_mesh
+    from pfdem.scene import load_scene
+    from pfdem.solver.contact import Contact
+
+    def every_pair(self, version):
+        return self.pair_a, self.pair_b
+
+    added_only = Contact.pairs_added_since
+    scene = load_scene("paper-baseline", ["t_end=8e-6", "output.every=4e-6"])
+    runs = twin_runs(tmp_path, build_mesh(scene), scene,
+                     lambda only: monkeypatch.setattr(Contact, "pairs_added_since", added_only if only else every_pair))
+    (a, sa), (b, sb) = runs[True], runs[False]
+    assert sa.contact.additions > 0 and sa.contact.refreshes > 0
     for name in ("energy.csv", "gauges.csv", "load.csv", "fields.h5"):
         assert (a / name).read_bytes() == (b / name).read_bytes(), name
     assert np.array_equal(sa.u, sb.u) and np.array_equal(sa.v, sb.v)

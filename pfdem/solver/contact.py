@@ -144,6 +144,10 @@ class Contact:
         self.additions = 0  # searches that only added the pairs of new surface cells
         self.refreshes = 0  # searches again of the cells that had moved half the margin (no rebuild)
         self.version = 0  # changes of the candidate list (rebuilds and additions)
+        # The pairs the last change added, when it was an extension (which removes none): what
+        # a list known at the version before lacks (pairs_added_since).
+        self.extended = False
+        self.fresh_a = self.fresh_b = np.zeros(0, np.int64)
         self.max_pairs = 0
         self.search_time = 0.0
         self.potential = 0.0
@@ -382,6 +386,7 @@ class Contact:
         self.refreshed = np.zeros(0, np.int64)
         self.new_faces = []
         self.rebuilds += 1
+        self.extended = False
         self._counted_pairs(start)
 
     def _extend(self, u, move: float) -> None:
@@ -412,6 +417,8 @@ class Contact:
             self.moved[fast] = 0.0
             self.refreshes += 1
         searched = np.concatenate([added, fast])
+        self.extended = True
+        self.fresh_a = self.fresh_b = self.layer[:0]
         if len(searched):
             margin = self.margin + 2.0 * move
             X, cn = m.X, m.cell_nodes
@@ -437,6 +444,7 @@ class Contact:
                 for name, value in self._pair_data(a, b).items():
                     setattr(self, name, splice(getattr(self, name), pos, value))
                 self.pair_key = splice(self.pair_key, pos, key)
+                self.fresh_a, self.fresh_b = a, b
         if len(added):
             self.layer = splice(self.layer, np.searchsorted(self.layer, added), added)
             self.added_since_build = np.concatenate([self.added_since_build, added])
@@ -448,6 +456,14 @@ class Contact:
         if len(fast):
             self.refreshed = np.union1d(self.refreshed, fast)
         self._counted_pairs(start)
+
+    def pairs_added_since(self, version: int) -> tuple[np.ndarray, np.ndarray]:
+        """The cells (a, b) of the pairs listed now that the list of ``version`` may lack: the
+        pairs the last extension added when it was the one change since (an extension removes no
+        pair), else every listed pair."""
+        if self.extended and version == self.version - 1:
+            return self.fresh_a, self.fresh_b
+        return self.pair_a, self.pair_b
 
     def _node_rows(self, cells) -> np.ndarray:
         """Where these layer cells' nodes are in ``contact_nodes`` (three each: the build's layer

@@ -332,9 +332,10 @@ class Simulation:
                 if drifted and friction:
                     self.u_prev[:] = u
                 if contact.version != extra_version:  # a new candidate list: its cells may carry contact forces
+                    a, b = contact.pairs_added_since(extra_version)
                     extra_version = contact.version
-                    has_extra[contact.pair_a] = True
-                    has_extra[contact.pair_b] = True
+                    has_extra[a] = True
+                    has_extra[b] = True
                 clock["kick"] += time.perf_counter() - t0
                 m.step_cells(u, v_half, v_now, inv_mass, has_extra, self.f_extra, dt, need_v, drifted)
                 t1 = time.perf_counter()
