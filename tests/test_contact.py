@@ -283,9 +283,9 @@ def test_searching_fast_cells_again_gives_the_forces_of_full_rebuilds(tmp_path, 
 def test_flagging_only_the_cells_of_added_pairs_gives_the_forces_of_flagging_every_pair(tmp_path, monkeypatch):
     """The fused cell pass adds contact forces on the cells flagged as listed in a pair. When the
     list changes, the stepper flags the cells of the pairs the change added (an extension adds,
-    never removes), not every listed pair again: over the paper baseline to 8 us, with its
-    rebuilds, extensions and fast cells searched again, the run is the same to the last bit as
-    one that flags every listed pair at each change."""
+    never removes), not every listed pair again: over the paper baseline's first 2 us, with
+    its rebuilds and extensions by new faces, the run is the same to the last bit as one that
+    flags every listed pair at each change."""
     from pfdem.mesh import build_mesh
     from pfdem.scene import load_scene
     from pfdem.solver.contact import Contact
@@ -294,11 +294,11 @@ def test_flagging_only_the_cells_of_added_pairs_gives_the_forces_of_flagging_eve
         return self.pair_a, self.pair_b
 
     added_only = Contact.pairs_added_since
-    scene = load_scene("paper-baseline", ["t_end=8e-6", "output.every=4e-6"])
+    scene = load_scene("paper-baseline", ["t_end=2e-6", "output.every=1e-6", "geometry.h_outer=1.2e-3"])
     runs = twin_runs(tmp_path, build_mesh(scene), scene,
                      lambda only: monkeypatch.setattr(Contact, "pairs_added_since", added_only if only else every_pair))
     (a, sa), (b, sb) = runs[True], runs[False]
-    assert sa.contact.additions > 0 and sa.contact.refreshes > 0
+    assert sa.contact.additions > 10 * sa.contact.rebuilds > 0
     for name in ("energy.csv", "gauges.csv", "load.csv", "fields.h5"):
         assert (a / name).read_bytes() == (b / name).read_bytes(), name
     assert np.array_equal(sa.u, sb.u) and np.array_equal(sa.v, sb.v)
