@@ -238,9 +238,10 @@ def cmd_run(args: argparse.Namespace, petsc_args: list[str]) -> int:
     scene, comm, mesh, part, t_mesh, t_part = prepare(args, petsc_args, base_dir, stamped)
     say = speaker(args.quiet, comm)
     sim = Simulation(scene, part, comm)  # refuses a run over solver.max_steps: nothing written yet
-    if saved is not None:
-        checkpoint.check_state(out, sim)  # refuses a checkpoint of another build: nothing opened yet
-    if saved is None:
+    if saved is not None:  # read once; refused if of another build, before any output is opened
+        tree, blocks = checkpoint.read(out, comm)
+        checkpoint.check_state(tree, sim, out)
+    else:
         write_scene(out, scene, comm)
     say(f"pfdem {__version__}: scene '{scene.name}' on {comm.size} rank(s): "
         f"{comm.allreduce(len(sim.model.owned_cells))} cells, dt = {sim.dt:.4g} s "
@@ -252,7 +253,7 @@ def cmd_run(args: argparse.Namespace, petsc_args: list[str]) -> int:
     monitors = run_monitors(out, sim, say, mesh_figures(mesh, sim.model.corners) if comm.rank == 0 else None, t0,
                             stamp, resume=saved is not None)
     if saved is not None:
-        checkpoint.resume(out, sim, monitors)
+        checkpoint.resume(tree, blocks, sim, monitors, out)
         say(f"  restarted from the checkpoint at t = {saved.t:.6g} s, step {saved.step}")
     timing = sim.run(monitors)
     summary = monitors[-1].written

@@ -326,25 +326,15 @@ def check(saved: Stamp, wanted: Stamp, out: Path) -> None:
                          f"{'; '.join(diff[:4])})")
 
 
-def _open(out: Path, comm: MPI.Comm):
-    """OUT/checkpoint.h5 open for reading by every rank (collective)."""
+def read(out: Path, comm: MPI.Comm) -> tuple[object, list[np.ndarray]]:
+    """This rank's saved tree and memory blocks."""
     import h5py
 
     kw = {"driver": "mpio", "comm": comm} if comm.size > 1 else {}
-    return h5py.File(out / FILE, "r", locking=False, **kw)
-
-
-def _tree(f, rank: int) -> object:
-    """Rank ``rank``'s saved object graph, as plain values."""
-    return _PlainUnpickler(io.BytesIO(f[f"rank{rank}/tree"][:].tobytes())).load()
-
-
-def read(out: Path, comm: MPI.Comm) -> tuple[object, list[np.ndarray]]:
-    """This rank's saved tree and memory blocks."""
-    with _open(out, comm) as f:
+    with h5py.File(out / FILE, "r", locking=False, **kw) as f:
         me = f"rank{comm.rank}"
         sizes = f[f"{me}/sizes"][:]
-        tree = _tree(f, comm.rank)
+        tree = _PlainUnpickler(io.BytesIO(f[f"{me}/tree"][:].tobytes())).load()
         buffers = f[f"{me}/buffers"][:]
     ends = np.cumsum(sizes[1:])
     # Each block copied into memory of its own: aligned for any dtype, as the saved block was.
@@ -394,12 +384,11 @@ def _saved_attributes(enc: object) -> dict[str, set[str]]:
     return found
 
 
-def check_state(out: Path, sim: Simulation) -> None:
-    """Refuses (exit 2, before any output is opened) a checkpoint that lacks an attribute of the
-    new run's state: written by another build of this version, before the attribute existed,
-    it would leave it as the new run built it, not as the killed run had it. Collective."""
-    with _open(out, sim.comm) as f:
-        tree = _tree(f, sim.comm.rank)
+def check_state(tree: object, sim: Simulation, out: Path) -> None:
+    """Refuses (exit 2, before any output is opened) a checkpoint, OUT's saved ``tree`` from
+    :func:`read`, that lacks an attribute of the new run's state: written by another build of
+    this version, before the attribute existed, it would leave it as the new run built it, not
+    as the killed run had it. Collective."""
     saved = _saved_attributes(tree)
     missing = sorted(f"{cls}.{n}" for cls, names in _state_attributes(sim).items() if cls in saved
                      for n in names - saved[cls])
@@ -452,10 +441,10 @@ class Checkpoints(Monitor):
         write(self.out, sim.comm, stamp, {"sim": sim, "monitors": monitors, "loop": loop})
 
 
-def resume(out: Path, sim: Simulation, monitors: list[Monitor]) -> None:
-    """Puts OUT's checkpoint into the newly built ``sim`` and ``monitors`` (collective): their state
-    in place, the loop's variables in ``sim.resume_loop`` for :meth:`Simulation.run`."""
-    tree, blocks = read(out, sim.comm)
+def resume(tree: object, blocks: list[np.ndarray], sim: Simulation, monitors: list[Monitor], out: Path) -> None:
+    """Puts OUT's checkpoint, as :func:`read` gave it, into the newly built ``sim`` and ``monitors``
+    (collective): their state in place, the loop's variables in ``sim.resume_loop`` for
+    :meth:`Simulation.run`."""
     restartable = saved_monitors(monitors)
     root = restore(tree, blocks, {"sim": sim, "monitors": restartable, "loop": {}})
     if [type(m) for m in root["monitors"]] != [type(m) for m in restartable]:

@@ -144,9 +144,9 @@ class Contact:
         self.additions = 0  # searches that only added the pairs of new surface cells
         self.refreshes = 0  # searches again of the cells that had moved half the margin (no rebuild)
         self.version = 0  # changes of the candidate list (rebuilds and additions)
-        # The pairs the last change added, when it was an extension (which removes none): what
-        # a list known at the version before lacks (pairs_added_since).
-        self.extended = False
+        # The pairs the last extension added (it removes none) to the list of version fresh_from:
+        # what that list lacks (pairs_added_since).
+        self.fresh_from = -1
         self.fresh_a = self.fresh_b = np.zeros(0, np.int64)
         self.max_pairs = 0
         self.search_time = 0.0
@@ -386,7 +386,6 @@ class Contact:
         self.refreshed = np.zeros(0, np.int64)
         self.new_faces = []
         self.rebuilds += 1
-        self.extended = False
         self._counted_pairs(start)
 
     def _extend(self, u, move: float) -> None:
@@ -417,7 +416,7 @@ class Contact:
             self.moved[fast] = 0.0
             self.refreshes += 1
         searched = np.concatenate([added, fast])
-        self.extended = True
+        self.fresh_from = self.version
         self.fresh_a = self.fresh_b = self.layer[:0]
         if len(searched):
             margin = self.margin + 2.0 * move
@@ -461,7 +460,7 @@ class Contact:
         """The cells (a, b) of the pairs listed now that the list of ``version`` may lack: the
         pairs the last extension added when it was the one change since (an extension removes no
         pair), else every listed pair."""
-        if self.extended and version == self.version - 1:
+        if version == self.fresh_from == self.version - 1:
             return self.fresh_a, self.fresh_b
         return self.pair_a, self.pair_b
 
