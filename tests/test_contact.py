@@ -283,9 +283,10 @@ def test_searching_fast_cells_again_gives_the_forces_of_full_rebuilds(tmp_path, 
 def test_flagging_only_the_cells_of_added_pairs_gives_the_forces_of_flagging_every_pair(tmp_path, monkeypatch):
     """The fused cell pass adds contact forces on the cells flagged as listed in a pair. When the
     list changes, the stepper flags the cells of the pairs the change added (an extension adds,
-    never removes), not every listed pair again: over the paper baseline's first 2 us, with
-    its rebuilds and extensions by new faces, the run is the same to the last bit as one that
-    flags every listed pair at each change."""
+    never removes), and hands the same cells to the active set as moving, not every listed
+    pair again: over the paper baseline's first 2 us (cells far from the borehole still at
+    rest), with its rebuilds and extensions by new faces, the run is the same to the last bit
+    as one that flags and wakes every listed pair's cells at each change."""
     from pfdem.mesh import build_mesh
     from pfdem.scene import load_scene
     from pfdem.solver.contact import Contact
@@ -299,6 +300,7 @@ def test_flagging_only_the_cells_of_added_pairs_gives_the_forces_of_flagging_eve
                      lambda only: monkeypatch.setattr(Contact, "pairs_added_since", added_only if only else every_pair))
     (a, sa), (b, sb) = runs[True], runs[False]
     assert sa.contact.additions > 10 * sa.contact.rebuilds > 0
+    assert sa.active.skipped_cell_steps > 0  # the active set was on: cells at rest were skipped
     for name in ("energy.csv", "gauges.csv", "load.csv", "fields.h5"):
         assert (a / name).read_bytes() == (b / name).read_bytes(), name
     assert np.array_equal(sa.u, sb.u) and np.array_equal(sa.v, sb.v)

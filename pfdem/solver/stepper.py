@@ -165,12 +165,13 @@ class Simulation:
         return f_int, wall, p, dissipated
 
     def update_contact(self, u: np.ndarray, *needs) -> None:
-        """Contact's candidate list, kept current; a new list's cells join the active set.
-        ``needs``: the search decisions of :meth:`step_reduction` (none: this rank's own)."""
+        """Contact's candidate list, kept current; the cells of the pairs a change added (of every
+        pair after a rebuild) join the active set. ``needs``: the search decisions of
+        :meth:`step_reduction` (none: this rank's own)."""
         before = self.contact.version
         self.contact.update(u, *needs[:2])
         if self.active.on and self.contact.version != before:
-            self.active.sources(np.concatenate([self.contact.pair_a, self.contact.pair_b]))
+            self.active.sources(np.concatenate(self.contact.pairs_added_since(before)))
 
     def step_reduction(self, u: np.ndarray, contact_needs: tuple[bool, bool, bool] | None = None
                        ) -> tuple[float, tuple[bool, bool, bool] | None]:
