@@ -329,6 +329,118 @@ def test_the_kernels_pair_evaluation_is_the_separating_test_then_the_clipping():
     assert clipped > 150
 
 
+def test_the_branch_free_geometry_of_a_block_is_the_pair_geometry_to_the_last_bit():
+    """kernels.contact.block_geometry (pair_geometry_open over many pairs in SIMD lanes) gives,
+    for every pair it calls plain, pair_geometry's gap and, where no side separates, its area,
+    gradient and centroid, to the last bit; it calls plain exactly the pairs whose 18 crosses
+    are all nonzero and finite (the others go back to pair_geometry). Random pairs, slightly
+    overlapping neighbours at the scale of the mesh, neighbours sharing a side or a corner
+    exactly (a cross 0), nudged copies of a shared side, and a non-finite corner."""
+    from pfdem.laws.contact import pair_geometry, side_crosses
+    from pfdem.solver.kernels.contact import block_geometry
+
+    rng = np.random.default_rng(44)
+    n = 2400
+    xs = np.empty((n, 6, 2))
+    for k in range(n):
+        x = rng.random((6, 2))
+        kind = k % 6
+        if kind == 1:  # neighbours sharing a side exactly
+            x[3], x[4] = x[1], x[0]
+        elif kind == 2:  # the shared side moved by a few ulps
+            x[3], x[4] = x[1] * (1 + 4e-16 * rng.normal()), x[0] * (1 - 4e-16 * rng.normal())
+        elif kind == 3:  # cells of 0.1 mm pressed together by up to a micrometre
+            x = 1e-4 * x
+            x[3], x[4] = x[1] + rng.normal(scale=1e-6, size=2), x[0] + rng.normal(scale=1e-6, size=2)
+        elif kind == 4:  # a shared corner
+            x[3] = x[0]
+        for tri in (x[:3], x[3:]):
+            if np.cross(tri[1] - tri[0], tri[2] - tri[0]) < 0:
+                tri[[1, 2]] = tri[[2, 1]]
+        xs[k] = x
+    xs[7, 1, 0] = np.inf
+    xs[13, 4, 1] = np.nan
+    corners = np.ascontiguousarray(xs.reshape(n, 12).T)
+    gap, area, plain = np.empty(n), np.empty(n), np.empty(n, bool)
+    grad, cen = np.empty((12, n)), np.empty((2, n))
+    block_geometry(corners, n, gap, area, grad, cen, plain)
+    g, c, acc = np.zeros((6, 2)), np.zeros(2), np.zeros(3)
+    overlapping = 0
+    for k in range(n):
+        x = xs[k]
+        crosses = [side_crosses(*p, *q, *x[3:].ravel()) for p, q in ((x[0], x[1]), (x[1], x[2]), (x[2], x[0]))]
+        crosses += [side_crosses(*p, *q, *x[:3].ravel()) for p, q in ((x[3], x[4]), (x[4], x[5]), (x[5], x[3]))]
+        crosses = np.array(crosses)
+        assert plain[k] == (np.all(crosses != 0.0) and np.all(np.isfinite(crosses)))
+        if not plain[k]:
+            continue
+        c[:] = 0.0
+        ref_gap, ref_area = pair_geometry(*x.ravel(), g, c, acc)
+        assert gap[k] == ref_gap
+        if ref_gap < 0.0:
+            overlapping += 1
+            assert area[k] == ref_area
+            assert np.array_equal(grad[:, k], g.ravel())
+            assert ref_area <= 0.0 or np.array_equal(cen[:, k], c)  # the centroid of a positive area
+    assert overlapping > 400 and (~plain).sum() > 2 * n // 6  # both paths exercised
+
+
+def test_the_pair_kernel_adds_a_lists_forces_as_its_pairs_one_by_one():
+    """kernels.contact.contact_forces gathers the pairs whose boxes meet in blocks and adds their
+    forces in list order: on a list of several blocks, f, the clearances, the penalty energy and
+    the friction dissipation equal those of the pairs evaluated one at a time, in order, to the
+    last bit (random cells pressed together, friction on, some nodes not advanced, some pairs
+    not counted)."""
+    from pfdem.solver.kernels.contact import BLOCK, contact_forces
+
+    rng = np.random.default_rng(7)
+    ncell = 400
+    centres = rng.random((ncell, 2)) * 0.6
+    X = np.repeat(centres, 3, axis=0) + rng.normal(scale=0.05, size=(3 * ncell, 2))
+    cells = np.arange(3 * ncell).reshape(ncell, 3)
+    flip = np.cross(X[cells[:, 1]] - X[cells[:, 0]], X[cells[:, 2]] - X[cells[:, 0]]) < 0
+    cells[flip] = cells[flip][:, [0, 2, 1]]
+    u = rng.normal(scale=1e-3, size=X.shape)
+    du = rng.normal(scale=1e-5, size=X.shape)
+    near = np.linalg.norm(centres[:, None] - centres[None], axis=2) < 0.2
+    pair_a, pair_b = np.nonzero(np.triu(near, 1))
+    npair = len(pair_a)
+    assert npair > 3 * BLOCK
+    bond = np.full(npair, -1, np.int64)
+    bond[::17] = np.arange(len(bond[::17]))
+    bond_active = rng.random(len(bond[::17])) < 0.5
+    kappa = rng.uniform(1.0, 2.0, npair)
+    counted = rng.random(npair) < 0.9
+    trusted = np.ones(npair, bool)
+    advanced = rng.random(3 * ncell) < 0.9
+    mass = rng.uniform(1.0, 2.0, 3 * ncell)
+    path = np.ones(ncell)
+
+    def run(sel, f, clearance):
+        return contact_forces(u, X, du, pair_a[sel], pair_b[sel], bond[sel], bond_active, kappa[sel], cells,
+                              advanced, counted[sel], trusted[sel], mass, 0.3, 1e-3, path, clearance, 0.0, f)
+
+    f_list, clear_list = np.zeros_like(X), np.full(npair, -np.inf)
+    potential, dissipated, _, tested, _ = run(np.arange(npair), f_list, clear_list)
+    f_one, clear_one = np.zeros_like(X), np.full(npair, -np.inf)
+    totals = np.zeros(2)
+    for q in range(npair):
+        one = clear_one[q:q + 1].copy()
+        e, d, *_ = run(np.array([q]), f_one, one)
+        clear_one[q] = one[0]
+        totals += (e, d)
+    assert np.array_equal(f_list, f_one) and np.array_equal(clear_list, clear_one)
+    overlapping = np.sum(np.isinf(clear_list) & ~(bond_active[np.maximum(bond, 0)] & (bond >= 0)))
+    assert overlapping > BLOCK and np.abs(f_list).max() > 0.0 and dissipated != 0.0
+    # the sums are in list order, pair by pair: one float at a time
+    energy = dissipation = 0.0
+    for q in range(npair):
+        e, d, *_ = run(np.array([q]), np.zeros_like(X), np.full(1, -np.inf))
+        energy += e
+        dissipation += d
+    assert potential == energy and dissipated == dissipation
+
+
 def test_a_side_with_a_nan_gap_is_clipped_as_the_separate_test_and_overlap_did():
     """With a non-finite coordinate, the first side the sign test calls separating can have a
     NaN gap. pair_geometry then stops there and clips, as the separating-axis test followed by

@@ -64,6 +64,13 @@ def side_gap(c: float, px: float, py: float, qx: float, qy: float) -> float:
     zero length "separates" with gap 0 (every cross product is 0)."""
     if c[0] > 0.0 or c[1] > 0.0 or c[2] > 0.0:
         return -1.0
+    return _gap_of(c, px, py, qx, qy)
+
+
+@njit(cache=True, inline="always")
+def _gap_of(c: tuple, px: float, py: float, qx: float, qy: float) -> float:
+    """The gap of :func:`side_gap` without its test: min_v -c_v / |q - p| (0 for a side of zero
+    length)."""
     least = min(math.inf, -c[0])
     least = min(least, -c[1])
     least = min(least, -c[2])
@@ -216,6 +223,102 @@ def pair_geometry(a0x: float, a0y: float, a1x: float, a1y: float, a2x: float, a2
         return _separated(gap, a0x, a0y, a1x, a1y, a2x, a2y, b0x, b0y, b1x, b1y, b2x, b2y, grad, cen, acc)
     return -1.0, _clipped_area(a0x, a0y, a1x, a1y, a2x, a2y, b0x, b0y, b1x, b1y, b2x, b2y, ca0, ca1, ca2, cb0,
                                cb1, cb2, grad, cen, acc)
+
+
+@njit(cache=True, inline="always")
+def _clip_open(fa0: float, fb0: float, fa1: float, fb1: float, fa2: float, fb2: float) -> tuple[float, float]:
+    """:func:`clip` for a segment whose crosses are all nonzero and finite, without a branch
+    (each choice a select, so that a loop over many pairs runs in SIMD lanes): the same s0, s1
+    when the segment enters the triangle, and (0, 0) when it misses it (a part of zero length
+    adds exactly nothing). Every cross nonzero excludes the case of a segment along a side."""
+    out = ((fa0 < 0.0) & (fb0 < 0.0)) | ((fa1 < 0.0) & (fb1 < 0.0)) | ((fa2 < 0.0) & (fb2 < 0.0))
+    t0 = fa0 / (fa0 - fb0)  # used only where the signs differ: the denominator is then nonzero
+    t1 = fa1 / (fa1 - fb1)
+    t2 = fa2 / (fa2 - fb2)
+    s0 = max(max(max(0.0, t0 if fa0 < 0.0 else 0.0), t1 if fa1 < 0.0 else 0.0), t2 if fa2 < 0.0 else 0.0)
+    s1 = min(min(min(1.0, t0 if fb0 < 0.0 else 1.0), t1 if fb1 < 0.0 else 1.0), t2 if fb2 < 0.0 else 1.0)
+    keep = (~out) & (s1 > s0)
+    return (s0 if keep else 0.0), (s1 if keep else 0.0)
+
+
+@njit(cache=True, inline="always")
+def _part_terms(ax: float, ay: float, bx: float, by: float, s0: float, s1: float) -> tuple:
+    """The terms :func:`_boundary_part` adds for the part [s0, s1] of side a->b: 1/2 (x0 y1 - x1
+    y0) to the area, (x0 + x1) w and (y0 + y1) w to the centroid's moments, and n L int (1 - s)
+    ds, n L int s ds to its two nodes (x and y each)."""
+    ex, ey = bx - ax, by - ay
+    x0, y0 = ax + s0 * ex, ay + s0 * ey
+    x1, y1 = ax + s1 * ex, ay + s1 * ey
+    w = x0 * y1 - x1 * y0
+    i_s = 0.5 * (s1 * s1 - s0 * s0)
+    i_q = (s1 - s0) - i_s
+    return 0.5 * w, (x0 + x1) * w, (y0 + y1) * w, ey * i_q, -ex * i_q, ey * i_s, -ex * i_s
+
+
+@njit(cache=True, inline="always")
+def _separates(c: tuple) -> bool:
+    """No vertex strictly inside the side's line (the test of :func:`side_gap`, for finite c)."""
+    return (c[0] <= 0.0) & (c[1] <= 0.0) & (c[2] <= 0.0)
+
+
+@njit(cache=True, inline="always")
+def _plain(c: tuple) -> bool:
+    """Three crosses nonzero (their sum's finiteness is checked by the caller)."""
+    return (c[0] != 0.0) & (c[1] != 0.0) & (c[2] != 0.0)
+
+
+@njit(cache=True, inline="always")
+def pair_geometry_open(a0x: float, a0y: float, a1x: float, a1y: float, a2x: float, a2y: float, b0x: float,
+                       b0y: float, b1x: float, b1y: float, b2x: float, b2y: float) -> tuple:
+    """:func:`pair_geometry` without a branch, for a loop over many pairs in SIMD lanes: all 18
+    crosses, the six sides' tests, and the clipping of all six sides whatever the test says.
+
+    Returns (plain, gap, area, cx, cy, grad): ``plain`` when every cross is nonzero and finite,
+    and then gap, area, the centroid (meaningful for area > 0) and the gradient (12 numbers,
+    x and y of a0, a1, a2, b0, b1, b2) are those of :func:`pair_geometry` to the last bit (the
+    same operations in the same order; a part of zero length adds exactly 0). The first
+    separating side, a's before b's, gives the gap, and -1 when none separates. A pair that is
+    not plain (a cross exactly 0: a vertex on the other's side line, as at a shared corner; or
+    non-finite coordinates) must be computed by :func:`pair_geometry`, whose clipping treats a
+    segment along a side."""
+    ca0 = side_crosses(a0x, a0y, a1x, a1y, b0x, b0y, b1x, b1y, b2x, b2y)
+    ca1 = side_crosses(a1x, a1y, a2x, a2y, b0x, b0y, b1x, b1y, b2x, b2y)
+    ca2 = side_crosses(a2x, a2y, a0x, a0y, b0x, b0y, b1x, b1y, b2x, b2y)
+    cb0 = side_crosses(b0x, b0y, b1x, b1y, a0x, a0y, a1x, a1y, a2x, a2y)
+    cb1 = side_crosses(b1x, b1y, b2x, b2y, a0x, a0y, a1x, a1y, a2x, a2y)
+    cb2 = side_crosses(b2x, b2y, b0x, b0y, a0x, a0y, a1x, a1y, a2x, a2y)
+    total = (sum(ca0) + sum(ca1) + sum(ca2)) + (sum(cb0) + sum(cb1) + sum(cb2))
+    plain = (_plain(ca0) & _plain(ca1) & _plain(ca2) & _plain(cb0) & _plain(cb1) & _plain(cb2)
+             & (total - total == 0.0))
+    gap = -1.0  # the first separating side's gap: the sides taken last to first
+    gap = _gap_of(cb2, b2x, b2y, b0x, b0y) if _separates(cb2) else gap
+    gap = _gap_of(cb1, b1x, b1y, b2x, b2y) if _separates(cb1) else gap
+    gap = _gap_of(cb0, b0x, b0y, b1x, b1y) if _separates(cb0) else gap
+    gap = _gap_of(ca2, a2x, a2y, a0x, a0y) if _separates(ca2) else gap
+    gap = _gap_of(ca1, a1x, a1y, a2x, a2y) if _separates(ca1) else gap
+    gap = _gap_of(ca0, a0x, a0y, a1x, a1y) if _separates(ca0) else gap
+    # a's side k -> k + 1 against b's side m has the crosses cb_m[k], cb_m[k + 1] (and b's alike)
+    s0, s1 = _clip_open(cb0[0], cb0[1], cb1[0], cb1[1], cb2[0], cb2[1])
+    p0 = _part_terms(a0x, a0y, a1x, a1y, s0, s1)
+    s0, s1 = _clip_open(cb0[1], cb0[2], cb1[1], cb1[2], cb2[1], cb2[2])
+    p1 = _part_terms(a1x, a1y, a2x, a2y, s0, s1)
+    s0, s1 = _clip_open(cb0[2], cb0[0], cb1[2], cb1[0], cb2[2], cb2[0])
+    p2 = _part_terms(a2x, a2y, a0x, a0y, s0, s1)
+    s0, s1 = _clip_open(ca0[0], ca0[1], ca1[0], ca1[1], ca2[0], ca2[1])
+    p3 = _part_terms(b0x, b0y, b1x, b1y, s0, s1)
+    s0, s1 = _clip_open(ca0[1], ca0[2], ca1[1], ca1[2], ca2[1], ca2[2])
+    p4 = _part_terms(b1x, b1y, b2x, b2y, s0, s1)
+    s0, s1 = _clip_open(ca0[2], ca0[0], ca1[2], ca1[0], ca2[2], ca2[0])
+    p5 = _part_terms(b2x, b2y, b0x, b0y, s0, s1)
+    # summed in the order _clipped_area adds them (0 + x = x exactly)
+    area = ((((p0[0] + p1[0]) + p2[0]) + p3[0]) + p4[0]) + p5[0]
+    mx = ((((p0[1] + p1[1]) + p2[1]) + p3[1]) + p4[1]) + p5[1]
+    my = ((((p0[2] + p1[2]) + p2[2]) + p3[2]) + p4[2]) + p5[2]
+    # each node's two terms in the order _clipped_area adds them: node 0 side 0's then side 2's, node 1 side 0's
+    # then side 1's, node 2 side 1's then side 2's
+    grad = (p0[3] + p2[5], p0[4] + p2[6], p0[5] + p1[3], p0[6] + p1[4], p1[5] + p2[3], p1[6] + p2[4],
+            p3[3] + p5[5], p3[4] + p5[6], p3[5] + p4[3], p3[6] + p4[4], p4[5] + p5[3], p4[6] + p5[4])
+    return plain, gap, area, mx / (6.0 * area), my / (6.0 * area), grad
 
 
 @njit(cache=True, inline="always")

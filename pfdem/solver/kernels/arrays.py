@@ -28,17 +28,31 @@ U1 = np.uint64(1)
 U2 = np.uint64(2)
 
 
-def vectorised(signature: str) -> Callable:
+#: LLVM's limits on the run-time checks a vectorised loop may need, raised for the kernels compiled
+#: by :func:`vectorised`, and their defaults: the checks of a loop's index arithmetic (the 2 e + 1,
+#: 4 e + 3 of interleaved arrays need more than 16) and the pairwise checks that its arrays do not
+#: overlap (a loop over a block of many arrays needs hundreds). LLVM has had all three since 3.7.
+_RAISED = {"vectorize-scev-check-threshold": (128, 16), "runtime-memory-check-threshold": (1024, 8),
+           "vectorize-memory-check-threshold": (1024, 128)}
+
+
+def vectorised(signature: str, many_arrays: bool = False) -> Callable:
     """``njit(signature)`` compiled now, with LLVM allowed more run-time checks of a loop's index
-    arithmetic than its default 16 (the 2 e + 1, 4 e + 3 of interleaved arrays need more; LLVM
-    has had the option since 3.7), and the default restored at once, so that no other loop of
-    the process is compiled differently."""
+    arithmetic than its default (and, with ``many_arrays``, of the overlap of its arrays), and
+    the defaults restored at once, so that no other loop of the process is compiled
+    differently."""
+    options = ["vectorize-scev-check-threshold"]
+    if many_arrays:
+        options += ["runtime-memory-check-threshold", "vectorize-memory-check-threshold"]
+
     def compile_now(fn):
-        llvm.set_option("", "-vectorize-scev-check-threshold=128")
+        for name in options:
+            llvm.set_option("", f"-{name}={_RAISED[name][0]}")
         try:
             return njit(signature, **FAST)(fn)
         finally:
-            llvm.set_option("", "-vectorize-scev-check-threshold=16")
+            for name in options:
+                llvm.set_option("", f"-{name}={_RAISED[name][1]}")
     return compile_now
 
 
