@@ -237,7 +237,7 @@ def _clip_open(fa0: float, fb0: float, fa1: float, fb1: float, fa2: float, fb2: 
     t2 = fa2 / (fa2 - fb2)
     s0 = max(max(max(0.0, t0 if fa0 < 0.0 else 0.0), t1 if fa1 < 0.0 else 0.0), t2 if fa2 < 0.0 else 0.0)
     s1 = min(min(min(1.0, t0 if fb0 < 0.0 else 1.0), t1 if fb1 < 0.0 else 1.0), t2 if fb2 < 0.0 else 1.0)
-    keep = (~out) & (s1 > s0)
+    keep = (not out) & (s1 > s0)
     return (s0 if keep else 0.0), (s1 if keep else 0.0)
 
 
