@@ -131,13 +131,22 @@ def against(other: str, first_step: int, scene: str, sets: list[str]) -> None:
     import importlib.util
     from pathlib import Path
 
+    import numba
+
     import pfdem.solver.contact as contact
     from pfdem.cli import main
 
     spec = importlib.util.spec_from_file_location("other_contact_kernel",
                                                   Path(other) / "pfdem" / "solver" / "kernels" / "contact.py")
     module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
+    # Its kernels cached apart, for this run only: numba's cache beside the other checkout's file
+    # would record this module's name, and that checkout's own runs could not load them.
+    cache = tempfile.TemporaryDirectory()
+    cache_dir, numba.config.CACHE_DIR = numba.config.CACHE_DIR, cache.name
+    try:
+        spec.loader.exec_module(module)
+    finally:
+        numba.config.CACHE_DIR = cache_dir
     kernels = {"this": contact.contact_forces, "other": module.contact_forces}
     calls = [0]
     totals = {(who, rank): [0.0, 0] for who in kernels for rank in ("first", "second")}
@@ -147,6 +156,11 @@ def against(other: str, first_step: int, scene: str, sets: list[str]) -> None:
         if calls[0] < first_step or len(args[3]) == 0:
             return kernels["this"](*args)
         order = ("other", "this") if calls[0] % 2 else ("this", "other")
+        if not any(k for _, k in totals.values()):  # compiled (or loaded) before the first timing
+            for kernel in kernels.values():
+                warm = list(args)
+                warm[16], warm[18] = args[16].copy(), args[18].copy()
+                kernel(*warm)
         spare = list(args)
         spare[16], spare[18] = args[16].copy(), args[18].copy()
         t0 = time.perf_counter()
@@ -173,6 +187,7 @@ def against(other: str, first_step: int, scene: str, sets: list[str]) -> None:
             main(argv)
     finally:
         contact.contact_forces = kernels["this"]
+        cache.cleanup()
     said = ", ".join(f"{who} {rank} {1e3 * t / max(k, 1):.3f}" for (who, rank), (t, k) in totals.items())
     print(f"the whole run from step {first_step}: ms per call: {said}; the same results at every step")
 
