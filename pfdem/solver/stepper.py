@@ -424,6 +424,9 @@ class Simulation:
         start = StepState(self, 0.0, 0, dt, False, u, v0, 0.0, 0.0, ratio, p, self.nsteps)
         for mon in monitors:
             mon.start(start)
+        # The phases count the time loop only, as the stepping time does: the forces at t = 0
+        # above (the bulk and edge passes' timers) are set-up.
+        self.clock.update(dict.fromkeys(self.clock, 0.0))
         return loop
 
     def cut_anywhere(self) -> bool:
