@@ -63,6 +63,28 @@ def test_the_kernel_timings_script_runs_on_the_current_kernels():
         assert line in r.stdout and "ns per" in r.stdout
 
 
+def test_the_pair_kernel_script_saves_lists_and_compares_two_checkouts_kernels_in_a_run():
+    """pfdem.bench.contact_kernel on the paper baseline's first 2 us: a saved list's
+    outcomes and the blocks' geometry against pair_geometry, to the last bit; and --against this
+    same checkout: both kernels called at every step from the given one, with the same results."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    script = [sys.executable, "-m", "pfdem.bench.contact_kernel", "--set", "t_end=2e-6", "--set", "output.every=0"]
+    r = subprocess.run([*script, "--steps", "700"], capture_output=True, text=True, timeout=300,
+                       env=os.environ.copy())
+    assert r.returncode == 0, r.stderr
+    assert "overlapping" in r.stdout and "ns per tested pair" in r.stdout
+    assert "the same to the last bit" in r.stdout and "DIFFERENT" not in r.stdout
+    root = Path(__file__).resolve().parents[1]
+    r = subprocess.run([*script, "--against", str(root), "--from", "600"], capture_output=True, text=True,
+                       timeout=300, env=os.environ.copy())
+    assert r.returncode == 0, r.stderr
+    assert "the same results at every step" in r.stdout and "other first" in r.stdout
+
+
 def test_bench_refuses_an_unknown_family_with_one_line():
     r = run_pfdem("bench", "stability", "-o", "unused", "--families", "cfl,wobble")
     assert r.returncode == 2 and "--families = 'cfl,wobble'" in r.stderr and "Traceback" not in r.stderr

@@ -29,12 +29,16 @@ from __future__ import annotations
 import argparse
 import tempfile
 import time
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numba import njit
 
 from pfdem.laws.contact import pair_geometry
 from pfdem.solver.kernels.arrays import FAST
+
+if TYPE_CHECKING:
+    from collections.abc import Callable
 
 
 class _Saved(Exception):
@@ -98,7 +102,6 @@ def _fastest(fn, n: int = 25) -> float:
 def capture(scene: str, steps: list[int], sets: list[str]) -> dict[int, tuple]:
     """The pair kernel's arguments at the given steps (calls) of a serial run of the scene."""
     import pfdem.solver.contact as contact
-    from pfdem.cli import main
 
     kernel, calls, saved = contact.contact_forces, [0], {}
 
@@ -110,19 +113,28 @@ def capture(scene: str, steps: list[int], sets: list[str]) -> dict[int, tuple]:
                 raise _Saved
         return kernel(*args)
 
-    contact.contact_forces = saving
+    try:
+        run_with_kernel(saving, scene, sets)
+    except _Saved:
+        pass
+    return saved
+
+
+def run_with_kernel(kernel: Callable, scene: str, sets: list[str]) -> None:
+    """Run the scene serially in a temporary directory with ``kernel`` called in place of the pair
+    kernel (the contact phase's ``contact_forces``), then put the pair kernel back."""
+    import pfdem.solver.contact as contact
+    from pfdem.cli import main
+
+    pair_kernel, contact.contact_forces = contact.contact_forces, kernel
     try:
         with tempfile.TemporaryDirectory() as out:
             argv = ["run", scene, "-o", out]
             for s in sets:
                 argv += ["--set", s]
-            try:
-                main(argv)
-            except _Saved:
-                pass
+            main(argv)
     finally:
-        contact.contact_forces = kernel
-    return saved
+        contact.contact_forces = pair_kernel
 
 
 def against(other: str, first_step: int, scene: str, sets: list[str]) -> None:
@@ -134,7 +146,6 @@ def against(other: str, first_step: int, scene: str, sets: list[str]) -> None:
     import numba
 
     import pfdem.solver.contact as contact
-    from pfdem.cli import main
 
     spec = importlib.util.spec_from_file_location("other_contact_kernel",
                                                   Path(other) / "pfdem" / "solver" / "kernels" / "contact.py")
@@ -178,15 +189,9 @@ def against(other: str, first_step: int, scene: str, sets: list[str]) -> None:
             print(f"step {calls[0]}: ms per call: {said}", flush=True)
         return r_first if order[0] == "this" else r_second
 
-    contact.contact_forces = both
     try:
-        with tempfile.TemporaryDirectory() as out:
-            argv = ["run", scene, "-o", out]
-            for s in sets:
-                argv += ["--set", s]
-            main(argv)
+        run_with_kernel(both, scene, sets)
     finally:
-        contact.contact_forces = kernels["this"]
         cache.cleanup()
     said = ", ".join(f"{who} {rank} {1e3 * t / max(k, 1):.3f}" for (who, rank), (t, k) in totals.items())
     print(f"the whole run from step {first_step}: ms per call: {said}; the same results at every step")

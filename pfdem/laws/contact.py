@@ -226,6 +226,19 @@ def pair_geometry(a0x: float, a0y: float, a1x: float, a1y: float, a2x: float, a2
 
 
 @njit(cache=True, inline="always")
+def _all_crosses(a0x: float, a0y: float, a1x: float, a1y: float, a2x: float, a2y: float, b0x: float, b0y: float,
+                 b1x: float, b1y: float, b2x: float, b2y: float) -> tuple:
+    """All 18 crosses of a pair (:func:`side_crosses`): b's vertices against a's sides 0, 1, 2,
+    then a's against b's."""
+    return (side_crosses(a0x, a0y, a1x, a1y, b0x, b0y, b1x, b1y, b2x, b2y),
+            side_crosses(a1x, a1y, a2x, a2y, b0x, b0y, b1x, b1y, b2x, b2y),
+            side_crosses(a2x, a2y, a0x, a0y, b0x, b0y, b1x, b1y, b2x, b2y),
+            side_crosses(b0x, b0y, b1x, b1y, a0x, a0y, a1x, a1y, a2x, a2y),
+            side_crosses(b1x, b1y, b2x, b2y, a0x, a0y, a1x, a1y, a2x, a2y),
+            side_crosses(b2x, b2y, b0x, b0y, a0x, a0y, a1x, a1y, a2x, a2y))
+
+
+@njit(cache=True, inline="always")
 def _clip_open(fa0: float, fb0: float, fa1: float, fb1: float, fa2: float, fb2: float) -> tuple[float, float]:
     """:func:`clip` for a segment whose crosses are all nonzero and finite, without a branch
     (each choice a select, so that a loop over many pairs runs in SIMD lanes): the same s0, s1
@@ -281,12 +294,7 @@ def pair_geometry_open(a0x: float, a0y: float, a1x: float, a1y: float, a2x: floa
     not plain (a cross exactly 0: a vertex on the other's side line, as at a shared corner; or
     non-finite coordinates) must be computed by :func:`pair_geometry`, whose clipping treats a
     segment along a side."""
-    ca0 = side_crosses(a0x, a0y, a1x, a1y, b0x, b0y, b1x, b1y, b2x, b2y)
-    ca1 = side_crosses(a1x, a1y, a2x, a2y, b0x, b0y, b1x, b1y, b2x, b2y)
-    ca2 = side_crosses(a2x, a2y, a0x, a0y, b0x, b0y, b1x, b1y, b2x, b2y)
-    cb0 = side_crosses(b0x, b0y, b1x, b1y, a0x, a0y, a1x, a1y, a2x, a2y)
-    cb1 = side_crosses(b1x, b1y, b2x, b2y, a0x, a0y, a1x, a1y, a2x, a2y)
-    cb2 = side_crosses(b2x, b2y, b0x, b0y, a0x, a0y, a1x, a1y, a2x, a2y)
+    ca0, ca1, ca2, cb0, cb1, cb2 = _all_crosses(a0x, a0y, a1x, a1y, a2x, a2y, b0x, b0y, b1x, b1y, b2x, b2y)
     total = (sum(ca0) + sum(ca1) + sum(ca2)) + (sum(cb0) + sum(cb1) + sum(cb2))
     plain = (_plain(ca0) & _plain(ca1) & _plain(ca2) & _plain(cb0) & _plain(cb1) & _plain(cb2)
              & (total - total == 0.0))
@@ -342,12 +350,7 @@ def separating_gap(x: np.ndarray, cn_a: np.ndarray, cn_b: np.ndarray) -> float:
 def _overlap_of(a0x, a0y, a1x, a1y, a2x, a2y, b0x, b0y, b1x, b1y, b2x, b2y, grad, cen, acc):
     """The overlap area of :func:`overlap` from the twelve vertex coordinates: all 18 crosses,
     then the clipping (a call of its own: :func:`pair_geometry` needs it only for NaN gaps)."""
-    ca0 = side_crosses(a0x, a0y, a1x, a1y, b0x, b0y, b1x, b1y, b2x, b2y)
-    ca1 = side_crosses(a1x, a1y, a2x, a2y, b0x, b0y, b1x, b1y, b2x, b2y)
-    ca2 = side_crosses(a2x, a2y, a0x, a0y, b0x, b0y, b1x, b1y, b2x, b2y)
-    cb0 = side_crosses(b0x, b0y, b1x, b1y, a0x, a0y, a1x, a1y, a2x, a2y)
-    cb1 = side_crosses(b1x, b1y, b2x, b2y, a0x, a0y, a1x, a1y, a2x, a2y)
-    cb2 = side_crosses(b2x, b2y, b0x, b0y, a0x, a0y, a1x, a1y, a2x, a2y)
+    ca0, ca1, ca2, cb0, cb1, cb2 = _all_crosses(a0x, a0y, a1x, a1y, a2x, a2y, b0x, b0y, b1x, b1y, b2x, b2y)
     return _clipped_area(a0x, a0y, a1x, a1y, a2x, a2y, b0x, b0y, b1x, b1y, b2x, b2y, ca0, ca1, ca2, cb0, cb1, cb2,
                          grad, cen, acc)
 
