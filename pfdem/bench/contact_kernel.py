@@ -89,14 +89,19 @@ def _pair_by_pair(corners, gap, area, grad):
             grad[2 * k + 1, i] = g[k, 1]
 
 
-def _fastest(fn, n: int = 25) -> float:
-    fn()
-    best = np.inf
-    for _ in range(n):
-        t0 = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t0)
-    return best
+def _fresh(args: tuple) -> list:
+    """The kernel's arguments with their own copies of the two it writes (the clearances, 16, and
+    the forces, 18): a call on them leaves the run's arrays as they were."""
+    fresh = list(args)
+    fresh[16], fresh[18] = args[16].copy(), args[18].copy()
+    return fresh
+
+
+def _fastest(fn: Callable) -> float:
+    """The fastest of 25 calls of fn, after a warm-up call (:func:`pfdem.bench.kernels.timed`)."""
+    from pfdem.bench.kernels import timed
+
+    return timed(fn, 25)[1]
 
 
 def capture(scene: str, steps: list[int], sets: list[str]) -> dict[int, tuple]:
@@ -169,11 +174,8 @@ def against(other: str, first_step: int, scene: str, sets: list[str]) -> None:
         order = ("other", "this") if calls[0] % 2 else ("this", "other")
         if not any(k for _, k in totals.values()):  # compiled (or loaded) before the first timing
             for kernel in kernels.values():
-                warm = list(args)
-                warm[16], warm[18] = args[16].copy(), args[18].copy()
-                kernel(*warm)
-        spare = list(args)
-        spare[16], spare[18] = args[16].copy(), args[18].copy()
+                kernel(*_fresh(args))
+        spare = _fresh(args)
         t0 = time.perf_counter()
         r_first = kernels[order[0]](*(spare if order[0] == "other" else args))
         t1 = time.perf_counter()
@@ -213,9 +215,7 @@ def report(step: int, args: tuple) -> None:
           f"{n - overlapping} a side separating, {overlapping} overlapping or touching")
 
     def kernel():
-        a = list(args)
-        a[16], a[18] = args[16].copy(), args[18].copy()
-        return contact_forces(*a)
+        return contact_forces(*_fresh(args))
 
     tested = kernel()[3]
     t = _fastest(kernel)

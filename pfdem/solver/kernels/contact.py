@@ -26,7 +26,7 @@ def block_geometry(corners: np.ndarray, n: int, gap: np.ndarray, area: np.ndarra
     coordinates in the rows of ``corners``: a0x, a0y, a1x, ... b2y): whether each is plain, its
     gap, overlap area, centroid (rows of ``cen``) and area gradient (rows of ``grad``). Without
     a branch in the loop, LLVM runs it in SIMD lanes (vectorised: 8 pairs at a time with
-    AVX-512), about 12 ns a pair against 60-150 ns for :func:`pair_geometry`'s branches."""
+    AVX-512), 12-19 ns a pair against 60-150 ns for :func:`pair_geometry`'s branches."""
     for i in range(n):
         ok, g, a, cx, cy, d = pair_geometry_open(corners[0, i], corners[1, i], corners[2, i], corners[3, i],
                                                  corners[4, i], corners[5, i], corners[6, i], corners[7, i],
