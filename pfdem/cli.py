@@ -252,6 +252,11 @@ def cmd_run(args: argparse.Namespace, petsc_args: list[str]) -> int:
             "is possible")
     monitors = run_monitors(out, sim, say, mesh_figures(mesh, sim.model.corners) if comm.rank == 0 else None, t0,
                             stamp, resume=saved is not None)
+    # What the time loop does not read goes before it: rank 0's serial mesh (its figures are in
+    # the summary), the DMPlex, and the free heap that meshing and setup leave behind.
+    del mesh
+    part.drop_plex()
+    return_free_memory()
     if saved is not None:
         checkpoint.resume(tree, blocks, sim, monitors, out)
         say(f"  restarted from the checkpoint at t = {saved.t:.6g} s, step {saved.step}")
@@ -264,6 +269,19 @@ def cmd_run(args: argparse.Namespace, petsc_args: list[str]) -> int:
         f"max |balance error| {summary['energy']['max_abs_balance_error']:.2e}")
     say(f"  wrote {out / 'fields.xdmf'} (open in ParaView), gauges.csv, energy.csv, load.csv, summary.json")
     return 0
+
+
+def return_free_memory() -> None:
+    """Give the free pages of the C heap back to the system (glibc's ``malloc_trim``): the
+    meshing's and setup's temporaries, freed but still resident, would otherwise stay in the
+    run's memory. Nothing is done where the C library has no such call."""
+    import ctypes
+    import ctypes.util
+
+    try:
+        ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6").malloc_trim(0)
+    except (OSError, AttributeError):
+        pass
 
 
 def restart_folder(args: argparse.Namespace) -> tuple[Path, object, str | None]:

@@ -129,6 +129,14 @@ class Partition:
     #: The point star forest (ghost points, their owners, and moves of per-point values).
     points: PointForest = None
 
+    def drop_plex(self) -> None:
+        """Destroy the DMPlex (collective). The solver reads it only while it builds its model
+        and exchanges, which keep what they need (the point star forest holds its own
+        reference); a run then drops it: about 160 bytes per cell at 200,000 cells."""
+        if self.dm is not None:
+            self.dm.destroy()
+            self.dm = None
+
     @property
     def owned_cells(self) -> np.ndarray:
         return np.flatnonzero(self.owned)

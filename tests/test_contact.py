@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from pfdem.solver import search
+from pfdem.solver.kernels.arrays import distinct_sorted
 from tests.fragments import block_mesh, block_scene, momentum, simulate, twin_runs
 
 H = 0.25e-3  # element leg, m
@@ -25,6 +26,33 @@ def test_candidate_search_finds_exactly_the_brute_force_pairs():
     ref = search.brute_force_pairs(x, nodes, nodes // 3, cells, cell_nodes, 0.3 * H)
     assert sorted(zip(i.tolist(), j.tolist())) == sorted(zip(ref[0].tolist(), ref[1].tolist()))
     assert len(i) > len(nodes)
+
+
+def test_the_search_keys_each_candidate_by_its_cells_serial_ids_lower_first_and_only_with_an_owned_cell():
+    # The rebuild's search writes a key per (node, cell) found instead of the two entries: the
+    # same pairs as keying the brute-force pairs by hand, on cells numbered apart from their
+    # serial ids, some of them ghosts.
+    rng = np.random.default_rng(5)
+    mesh = block_mesh([(0, 0, 3e-3, 2e-3, 0)], H)
+    ncell = len(mesh.cells)
+    x = mesh.points[mesh.cells].reshape(-1, 2) + rng.normal(size=(3 * ncell, 2)) * 2e-5
+    cell_nodes = np.arange(3 * ncell).reshape(-1, 3)
+    layer = np.sort(rng.choice(ncell, ncell // 2, replace=False)).astype(np.int32)
+    nodes = cell_nodes[layer].ravel()
+    cell_id = rng.permutation(ncell).astype(np.int32) + 7
+    owned = rng.random(ncell) < 0.6
+    span = int(cell_id.max()) + 1
+    args = (x, nodes, np.arange(len(nodes)) // 3, np.arange(len(layer)), cell_nodes[layer], 0.3 * H)
+    keys = search.candidate_keys(*args, layer, cell_id, owned, span)
+    i, j = search.brute_force_pairs(*args)
+    a, b = layer[i // 3], layer[j]
+    kept = owned[a] | owned[b]
+    lo = np.minimum(cell_id[a], cell_id[b])[kept].astype(np.int64)
+    hi = np.maximum(cell_id[a], cell_id[b])[kept]
+    assert sorted(keys.tolist()) == sorted((lo * span + hi).tolist())
+    assert 0 < len(keys) < len(i)  # some pairs have no owned cell; each found pair once per node
+    assert np.array_equal(search.pair_keys(a, b, cell_id, owned, span), (lo * span + hi))
+    assert np.array_equal(distinct_sorted(np.sort(keys)), np.unique(keys))
 
 
 def test_the_binned_layer_finds_the_pairs_of_new_cells_that_a_direct_search_finds():

@@ -57,7 +57,7 @@ from pfdem.mesh.topology import BOREHOLE, LOCAL_EDGES, OUTER
 from pfdem.parallel import broadcast
 from pfdem.solver import search
 from pfdem.solver.exchange import value_star_forest
-from pfdem.solver.kernels.arrays import splice
+from pfdem.solver.kernels.arrays import distinct_sorted, splice
 from pfdem.solver.kernels.contact import contact_forces
 
 if TYPE_CHECKING:
@@ -79,6 +79,10 @@ def ranges(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
         return np.zeros(0, np.int64)
     start = np.repeat(lo - np.concatenate([[0], np.cumsum(n)[:-1]]), n)
     return start + np.arange(n.sum())
+
+
+#: The candidate list's arrays, one entry per pair (:meth:`Contact._pair_data` and the sort keys).
+PAIR_LIST = ("pair_a", "pair_b", "counted", "pair_bond", "pair_kappa", "trusted", "clearance", "pair_key")
 
 
 def sorted_member(table: np.ndarray, values: np.ndarray) -> np.ndarray:
@@ -189,6 +193,7 @@ class Contact:
         self.path = np.zeros(ncell)  # a bound on the path each layer cell has travelled (never reset)
         self._setup_parallel(part, comm)
         self.id_span = int(part.cell_id.max(initial=0)) + 1  # pair keys: id_a * span + id_b
+        self.id_order = np.argsort(part.cell_id)  # local cells by serial id: a pair key's cells
         self.u_built = None  # the layer's nodes' u when their cells were searched
         self.u_last = None  # and at the last step's check
         self.layer = None  # the surface layer of the last build (sorted local cells)
@@ -340,14 +345,17 @@ class Contact:
     def _canonical_pairs(self, a, b):
         """Unordered pairs of local cells with an owned one, each once, the lower serial id first,
         sorted by their serial ids; and those sort keys."""
-        part = self.part
-        swap = part.cell_id[a] > part.cell_id[b]
-        a, b = np.where(swap, b, a), np.where(swap, a, b)
-        keep = part.owned[a] | part.owned[b]
-        a, b = a[keep], b[keep]
-        key = part.cell_id[a].astype(np.int64) * self.id_span + part.cell_id[b]
-        key, first = np.unique(key, return_index=True)
-        return a[first], b[first], key
+        return self._pairs_of_keys(search.pair_keys(a, b, self.part.cell_id, self.part.owned, self.id_span))
+
+    def _pairs_of_keys(self, key):
+        """The pairs of these keys (:func:`pfdem.solver.search.pair_key`, repeats allowed; the
+        array is sorted in place), each once, as by :meth:`_canonical_pairs`."""
+        key.sort()
+        key = distinct_sorted(key)
+        ids = np.divmod(key, self.id_span)
+        cell_id, order = self.part.cell_id, self.id_order
+        a, b = (order[np.searchsorted(cell_id, i, sorter=order)].astype(self.star_cell.dtype) for i in ids)
+        return a, b, key
 
     def _pair_data(self, a, c):
         """Per pair: counted here, the cohesive edge joining it (-1 if none), kappa, trusted."""
@@ -369,9 +377,15 @@ class Contact:
         start = time.perf_counter()
         # The surface layer: cells with a contact face and every cell sharing a vertex with one.
         layer = self._surface_layer(np.flatnonzero(self.mask))
+        # Nothing of the old list is kept: it goes before the search, which would otherwise find
+        # the new one with the old one still held.
+        for name in PAIR_LIST:
+            setattr(self, name, None)
         nodes, x, local = self._layer_positions(layer, u)
-        i, j = search.candidate_pairs(x, local.ravel(), local.ravel() // 3, np.arange(len(layer)), local, self.margin)
-        a, b, self.pair_key = self._canonical_pairs(layer[i // 3], layer[j])
+        key = search.candidate_keys(x, local.ravel(), local.ravel() // 3, np.arange(len(layer)), local, self.margin,
+                                    layer, self.part.cell_id, self.part.owned, self.id_span)
+        a, b, self.pair_key = self._pairs_of_keys(key)
+        del key  # 8 bytes per (node, cell) found, a few per pair: the rebuild's largest array
         for name, value in self._pair_data(a, b).items():
             setattr(self, name, value)
         self.layer = layer

@@ -62,22 +62,33 @@ def _box_bins(lo, hi, ids):
 
 
 @njit(cache=True)
-def candidate_pairs(x: np.ndarray, node_list: np.ndarray, node_cell: np.ndarray, cell_list: np.ndarray,
-                    cell_nodes: np.ndarray, margin: float) -> tuple[np.ndarray, np.ndarray]:
-    """Candidate (node, cell) pairs as two arrays of entries into node_list and cell_list."""
+def pair_key(ca, cb, cell_id, owned, span) -> int:
+    """The key of the unordered pair of local cells (ca, cb): i_lo span + i_hi of their serial
+    ids, the lower first (a list sorted by keys is in serial order, alike on every rank), or -1
+    when this rank owns neither cell."""
+    if not (owned[ca] or owned[cb]):
+        return -1
+    ia, ib = np.int64(cell_id[ca]), np.int64(cell_id[cb])
+    return min(ia, ib) * span + max(ia, ib)
+
+
+@njit(cache=True)
+def _search(x, node_list, node_cell, cell_list, cell_nodes, margin, cells, cell_id, owned, span):
+    """The bins' walk of :func:`candidate_pairs`; with ``span`` > 0 it writes the pairs' keys
+    instead (:func:`candidate_keys`)."""
     nc, nn = len(cell_list), len(node_list)
+    first = np.empty(0, np.int64)
+    second = np.empty(0, np.int64)
     if nc == 0 or nn == 0:
-        return np.zeros(0, np.int64), np.zeros(0, np.int64)
+        return first, second
     lo, hi = _boxes(x, cell_list, cell_nodes, margin)
     x0, y0, size, nx, ny, start, members = _box_bins(lo, hi, np.arange(nc))
     # Two passes over the nodes: count the pairs, then write them.
     total = 0
-    first = np.empty(0, np.int64)
-    second = np.empty(0, np.int64)
     for write in range(2):
         if write:
             first = np.empty(total, np.int64)
-            second = np.empty(total, np.int64)
+            second = np.empty(0 if span else total, np.int64)
             total = 0
         for i in range(nn):
             px, py = x[node_list[i], 0], x[node_list[i], 1]
@@ -88,11 +99,49 @@ def candidate_pairs(x: np.ndarray, node_list: np.ndarray, node_cell: np.ndarray,
             for m in range(start[b], start[b + 1]):
                 j = members[m]
                 if (cell_list[j] != node_cell[i] and lo[j, 0] <= px <= hi[j, 0] and lo[j, 1] <= py <= hi[j, 1]):
-                    if write:
+                    if span:
+                        key = pair_key(cells[node_cell[i]], cells[cell_list[j]], cell_id, owned, span)
+                        if key < 0:
+                            continue
+                        if write:
+                            first[total] = key
+                    elif write:
                         first[total] = i
                         second[total] = j
                     total += 1
     return first, second
+
+
+@njit(cache=True)
+def candidate_pairs(x: np.ndarray, node_list: np.ndarray, node_cell: np.ndarray, cell_list: np.ndarray,
+                    cell_nodes: np.ndarray, margin: float) -> tuple[np.ndarray, np.ndarray]:
+    """Candidate (node, cell) pairs as two arrays of entries into node_list and cell_list."""
+    none = np.zeros(0, np.int64)
+    return _search(x, node_list, node_cell, cell_list, cell_nodes, margin, none, none, np.zeros(0, np.bool_), 0)
+
+
+@njit(cache=True)
+def candidate_keys(x: np.ndarray, node_list: np.ndarray, node_cell: np.ndarray, cell_list: np.ndarray,
+                   cell_nodes: np.ndarray, margin: float, cells: np.ndarray, cell_id: np.ndarray, owned: np.ndarray,
+                   span: int) -> np.ndarray:
+    """The candidates of :func:`candidate_pairs` as the :func:`pair_key` of their two local cells
+    (``cells[node_cell[i]]`` and ``cells[cell_list[j]]``), with a cell this rank owns, one key
+    per (node, cell) found (repeats included, unsorted): one array of 8 bytes per candidate
+    rather than the pairs' two and the temporaries of keying them (a rebuild's peak memory)."""
+    return _search(x, node_list, node_cell, cell_list, cell_nodes, margin, cells, cell_id, owned, span)[0]
+
+
+@njit(cache=True)
+def pair_keys(a: np.ndarray, b: np.ndarray, cell_id: np.ndarray, owned: np.ndarray, span: int) -> np.ndarray:
+    """The :func:`pair_key` of each pair of local cells (a[k], b[k]) with a cell this rank owns."""
+    keys = np.empty(len(a), np.int64)
+    n = 0
+    for k in range(len(a)):
+        key = pair_key(a[k], b[k], cell_id, owned, span)
+        if key >= 0:
+            keys[n] = key
+            n += 1
+    return keys[:n].copy()
 
 
 @njit(cache=True)

@@ -97,6 +97,18 @@ def merge_sorted(a: np.ndarray, a_key: np.ndarray, b: np.ndarray, b_key: np.ndar
 
 
 @njit(**FAST)
+def distinct_sorted(a: np.ndarray) -> np.ndarray:
+    """The distinct values of an ascending array, in order, as a new array (``np.unique`` of a
+    sorted array without its sort and copies); ``a`` is overwritten, its front holding them."""
+    n = 0
+    for k in range(len(a)):
+        if n == 0 or a[k] != a[n - 1]:
+            a[n] = a[k]
+            n += 1
+    return a[:n].copy()
+
+
+@njit(**FAST)
 def corner_nodes(cells: np.ndarray) -> np.ndarray:
     """The nodes 3c, 3c + 1, 3c + 2 of the given cells (a node per cell corner)."""
     out = np.empty(3 * len(cells), cells.dtype)
