@@ -223,6 +223,7 @@ def cmd_mesh(args: argparse.Namespace, petsc_args: list[str]) -> int:
 def cmd_run(args: argparse.Namespace, petsc_args: list[str]) -> int:
     from pfdem.output import checkpoint, run_monitors, write_scene
     from pfdem.output.summary import mesh_figures
+    from pfdem.resources import return_free_memory
     from pfdem.solver.stepper import Simulation
 
     t0 = time.perf_counter()
@@ -269,19 +270,6 @@ def cmd_run(args: argparse.Namespace, petsc_args: list[str]) -> int:
         f"max |balance error| {summary['energy']['max_abs_balance_error']:.2e}")
     say(f"  wrote {out / 'fields.xdmf'} (open in ParaView), gauges.csv, energy.csv, load.csv, summary.json")
     return 0
-
-
-def return_free_memory() -> None:
-    """Give the free pages of the C heap back to the system (glibc's ``malloc_trim``): the
-    meshing's and setup's temporaries, freed but still resident, would otherwise stay in the
-    run's memory. Nothing is done where the C library has no such call."""
-    import ctypes
-    import ctypes.util
-
-    try:
-        ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6").malloc_trim(0)
-    except (OSError, AttributeError):
-        pass
 
 
 def restart_folder(args: argparse.Namespace) -> tuple[Path, object, str | None]:

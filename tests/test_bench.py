@@ -2,6 +2,7 @@
 
 import csv
 import json
+import os
 
 from conftest import run_pfdem
 
@@ -50,6 +51,21 @@ def test_bench_speed_splits_the_loop_by_phase_against_the_roofline(tmp_path):
     assert (tmp_path / "speed.png").stat().st_size > 10_000
     # A warm-up run came first, so that no timed run compiles kernels.
     assert json.loads((tmp_path / "roofline.json").read_text())["warm_up_wall_s"] > 0
+
+
+def test_the_memory_script_reports_the_set_up_and_loop_peaks_per_cell_above_the_smallest_mesh():
+    import subprocess
+    import sys
+
+    r = subprocess.run([sys.executable, "-m", "pfdem.bench.memory", "--sizes", "0.5e-3,0.3e-3", "--ranks", "1"],
+                       capture_output=True, text=True, timeout=300, env=os.environ.copy())
+    assert r.returncode == 0, r.stderr
+    header, small, large = r.stdout.strip().splitlines()
+    assert "setup KB/cell" in header and "loop KB/cell" in header
+    cells = [int(line.split()[2]) for line in (small, large)]
+    assert cells[1] > 2 * cells[0]
+    setup_kb, loop_kb = map(float, large.split()[-2:])
+    assert 0 < setup_kb < 20 and 0 < loop_kb < 20
 
 
 def test_the_kernel_timings_script_runs_on_the_current_kernels():

@@ -187,6 +187,24 @@ def test_summary_splits_the_time_loop_by_phase(runs):
         # Each phase is the slowest rank's, so on 2 ranks the phases may add up to a little more.
         assert total <= s["stepping_time_s"] * (1.0 if ranks == 1 else 1.5)
         assert 50 < s["peak_memory_mb"] < 4000
+        # The loop's own peak (it starts over at the loop's start) and the set-up's: the run's is
+        # the larger of the two.
+        memory = s["memory"]
+        assert 50 < memory["setup_peak_mb"] <= s["peak_memory_mb"]
+        assert 50 < memory["loop_peak_mb"] <= s["peak_memory_mb"]
+        assert s["peak_memory_mb"] == max(memory["setup_peak_mb"], memory["loop_peak_mb"])
+
+
+def test_the_peak_memory_starts_over_from_the_present_resident_memory():
+    """What the loop's peak in summary.json rests on: after 400 MB were touched and freed, the
+    restarted peak is the present resident memory, not the 400 MB above it."""
+    from pfdem.resources import peak_memory_mb, restart_peak_memory
+
+    big = np.ones(50_000_000)  # 400 MB, touched
+    del big
+    before = peak_memory_mb()
+    assert restart_peak_memory()
+    assert peak_memory_mb() < before - 300
 
 
 def test_an_adaptive_step_grows_as_the_ring_breaks_keeps_the_balance_and_the_ranks_identical(tmp_path):

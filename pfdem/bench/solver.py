@@ -67,6 +67,7 @@ def run_once(case: str, ranks: int) -> dict:
                 rate=s["cell_steps_per_s"], wall=r.wall_s, search=s["contact"]["search_time_s"],
                 nodes=s["nodes"], edges=sum(s["cohesive_edges"].values()), timing=s.get("timing", {}),
                 peak_memory_mb=s.get("peak_memory_mb", 0.0),
+                loop_memory_mb=(s.get("memory", {}).get("loop_peak_mb") or float("nan")),
                 skipped=s.get("active_set", {}).get("skipped_cell_steps_fraction", 0.0))
 
 

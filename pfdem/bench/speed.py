@@ -21,12 +21,14 @@ median seconds per phase of the loop (bulk and cohesive force kernels, contact s
 staleness check, rebuilds) and contact forces, load with the borehole-area reduction, ghost
 exchange, the active set's update, drift,
 kick, output; from summary.json "timing", the slowest rank per phase), and the peak resident
-memory of the largest rank.
+memory of the largest rank: the whole run's (meshing included) and the time loop's alone
+(summary.json "memory").
 
 The roofline: the bytes a step must stream per cell (BYTES below: each kernel's reads and writes
 of its per-cell, per-edge and per-node arrays), over the memory bandwidth measured here with a
 numpy copy-add of 160 MB (three streams), is the throughput a memory-bound loop cannot exceed.
-Memory per cell is the slope of peak memory between the smallest and the largest case.
+Memory per cell is the slope of peak memory between the smallest and the largest serial case,
+for the whole run and for the time loop.
 
 Writes OUT/speed.csv (every run), OUT/speed_summary.csv (medians), OUT/roofline.json and
 OUT/speed.png (seconds per phase of each row; per-core throughput against the roofline).
@@ -106,7 +108,8 @@ def run(out: Path, cases: Sequence[str], ranks_list: Sequence[int], repeat: int 
                    "stepping_s": med("stepping"), "wall_s": med("wall"),
                    "ms_per_step": 1e3 * med("stepping") / rows[0]["steps"],
                    "cell_steps_per_s": rows[0]["cells"] * rows[0]["steps"] / med("stepping"),
-                   "peak_memory_mb": med("peak_memory_mb"), "skipped_fraction": rows[0]["skipped"]}
+                   "peak_memory_mb": med("peak_memory_mb"), "loop_memory_mb": med("loop_memory_mb"),
+                   "skipped_fraction": rows[0]["skipped"]}
             row["cell_steps_per_s_per_core"] = row["cell_steps_per_s"] / ranks
             # Cell passes actually computed (the active set skips cells at rest).
             row["computed_cell_steps_per_s_per_core"] = (row["cell_steps_per_s_per_core"]
@@ -124,7 +127,7 @@ def run(out: Path, cases: Sequence[str], ranks_list: Sequence[int], repeat: int 
                 f"{row['wall_s']:.2f} s wall, "
                 f"{row['cell_steps_per_s_per_core']:.3g} cell-steps/s per core "
                 f"({row['computed_cell_steps_per_s_per_core']:.3g} computed, {100 * row['fraction_of_roofline']:.0f} % "
-                f"of the roofline), {row['peak_memory_mb']:.0f} MB; "
+                f"of the roofline), {row['peak_memory_mb']:.0f} MB ({row['loop_memory_mb']:.0f} in the loop); "
                 + ", ".join(f"{p} {row[p + '_s']:.2f}" for p in PHASES))
     for r in summary:
         base = next((x for x in summary if x["case"] == r["case"] and x["ranks"] == 1), None)
@@ -132,14 +135,15 @@ def run(out: Path, cases: Sequence[str], ranks_list: Sequence[int], repeat: int 
     serial = sorted((r for r in summary if r["ranks"] == 1), key=lambda r: r["cells"])
     memory = {}
     if len(serial) >= 2 and serial[-1]["cells"] > serial[0]["cells"]:
-        memory["kb_per_cell"] = ((serial[-1]["peak_memory_mb"] - serial[0]["peak_memory_mb"]) * 1024
-                                 / (serial[-1]["cells"] - serial[0]["cells"]))
+        for key, column in (("kb_per_cell", "peak_memory_mb"), ("loop_kb_per_cell", "loop_memory_mb")):
+            memory[key] = ((serial[-1][column] - serial[0][column]) * 1024 / (serial[-1]["cells"] - serial[0]["cells"]))
     roofline = {"bandwidth_B_per_s": bw, "bytes": BYTES, "warm_up_wall_s": warm["wall"], **memory}
     (out / "roofline.json").write_text(json.dumps(roofline, indent=1) + "\n")
     write_table(out / "speed.csv", [{k: v for k, v in r.items() if k != "timing"} for r in runs])
     write_table(out / "speed_summary.csv", summary)
     if memory:
-        say(f"  memory: {memory['kb_per_cell']:.2f} KB per cell above the smallest case")
+        say(f"  memory: {memory['kb_per_cell']:.2f} KB per cell above the smallest case "
+            f"({memory['loop_kb_per_cell']:.2f} KB in the time loop)")
     say(f"  wrote {plot(out)}")
     return summary
 

@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 #: summary.json keys (dotted) that measure the machine, not the physics.
-MACHINE_KEYS = ("wall_time_s", "stepping_time_s", "cell_steps_per_s", "timing.", "peak_memory_mb",
+MACHINE_KEYS = ("wall_time_s", "stepping_time_s", "cell_steps_per_s", "timing.", "peak_memory_mb", "memory.",
                 "contact.search_time_s", "ranks")
 #: summary.json keys that count work each rank does on its own share (its candidate lists, its
 #: cells at rest), summed over the ranks: they depend on the partition.

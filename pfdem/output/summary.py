@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import json
 import os
-import resource
 import time
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -19,6 +18,7 @@ from typing import TYPE_CHECKING
 from mpi4py import MPI
 
 from pfdem import __version__
+from pfdem.resources import peak_memory_mb
 from pfdem.solver.monitors import Monitor, StepState
 
 if TYPE_CHECKING:
@@ -58,7 +58,12 @@ class Summary(Monitor):
         # The time loop's split (s, the slowest rank per phase) and the peak resident memory (MB, the
         # largest rank): what `pfdem bench speed` reports.
         timing = {k: comm.allreduce(v, op=MPI.MAX) for k, v in sim.clock.items()}
-        peak_mb = comm.allreduce(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0, op=MPI.MAX)
+        # The loop's own peak (the peak starts over at its start where the system allows), and
+        # the run's: set-up's or the loop's, whichever is larger.
+        loop_mb = peak_memory_mb()
+        setup_mb, loop_mb, peak_mb = (comm.allreduce(v, op=MPI.MAX)
+                                      for v in (sim.setup_peak_mb, loop_mb, max(loop_mb, sim.setup_peak_mb)))
+        known = comm.allreduce(sim.loop_peak_known, op=MPI.LAND)
         if comm.rank != 0:
             return
         contact = run.pop("contact")
@@ -68,7 +73,8 @@ class Summary(Monitor):
                    "wall_time_s": time.perf_counter() - self.started, **run, **parts,
                    "raised_penalty_edges": raised, "contact": contact,
                    "timing": {**timing, "other": max(0.0, run["stepping_time_s"] - sum(timing.values()))},
-                   "peak_memory_mb": peak_mb}
+                   "peak_memory_mb": peak_mb,
+                   "memory": {"setup_peak_mb": setup_mb, "loop_peak_mb": loop_mb if known else None}}
         tmp = self.out / "summary.json.tmp"
         tmp.write_text(json.dumps(summary, indent=2) + "\n")
         os.replace(tmp, self.out / "summary.json")

@@ -32,6 +32,7 @@ from pfdem.errors import PfdemError
 from pfdem.laws import cohesive as law
 from pfdem.laws.loads import make_load
 from pfdem.parallel import stop_all_if_alone
+from pfdem.resources import peak_memory_mb, restart_peak_memory
 from pfdem.solver import kernels, timestep
 from pfdem.solver.active import ActiveSet
 from pfdem.solver.contact import Contact
@@ -75,6 +76,7 @@ class Simulation:
         self.clock.update({k: 0.0 for k in ("drift", "exchange", "active", "search", "contact", "load", "kick",
                                              "output", "checkpoint")})
         self.contact = Contact(scene, self.model, part, comm)
+        self.setup_peak_mb, self.loop_peak_known = 0.0, False  # the peak memory before the loop (_start)
         #: interfaces.on_failure = "delete": a fully damaged edge is deleted, not handed to contact.
         self.deletes = scene.interfaces.on_failure == "delete"
         self.f_int = np.zeros((self.model.nnodes, 2))
@@ -427,6 +429,9 @@ class Simulation:
         # The phases count the time loop only, as the stepping time does: the forces at t = 0
         # above (the bulk and edge passes' timers) are set-up.
         self.clock.update(dict.fromkeys(self.clock, 0.0))
+        # And so does the loop's peak memory: the set-up's is kept, and the peak starts over.
+        self.setup_peak_mb = peak_memory_mb()
+        self.loop_peak_known = restart_peak_memory()
         return loop
 
     def cut_anywhere(self) -> bool:
