@@ -224,6 +224,7 @@ def cmd_run(args: argparse.Namespace, petsc_args: list[str]) -> int:
     from pfdem.output import checkpoint, run_monitors, write_scene
     from pfdem.output.summary import mesh_figures
     from pfdem.resources import return_free_memory
+    from pfdem.solver.model import has_corner_nodes
     from pfdem.solver.stepper import Simulation
 
     t0 = time.perf_counter()
@@ -238,6 +239,11 @@ def cmd_run(args: argparse.Namespace, petsc_args: list[str]) -> int:
 
     scene, comm, mesh, part, t_mesh, t_part = prepare(args, petsc_args, base_dir, stamped)
     say = speaker(args.quiet, comm)
+    # Rank 0's serial mesh is read for the summary's figures only, and goes before the model is
+    # built, with the free heap that meshing leaves behind.
+    figures = mesh_figures(mesh, has_corner_nodes(scene)) if comm.rank == 0 else None
+    del mesh
+    return_free_memory()
     sim = Simulation(scene, part, comm)  # refuses a run over solver.max_steps: nothing written yet
     if saved is not None:  # read once; refused if of another build, before any output is opened
         tree, blocks = checkpoint.read(out, comm)
@@ -251,11 +257,8 @@ def cmd_run(args: argparse.Namespace, petsc_args: list[str]) -> int:
     if sim.raised_edges:
         say(f"  {sim.raised_edges} cohesive edges use a penalty raised to K = t0^2 / G_min so that softening "
             "is possible")
-    monitors = run_monitors(out, sim, say, mesh_figures(mesh, sim.model.corners) if comm.rank == 0 else None, t0,
-                            stamp, resume=saved is not None)
-    # What the time loop does not read goes before it: rank 0's serial mesh (its figures are in
-    # the summary), the DMPlex, and the free heap that meshing and setup leave behind.
-    del mesh
+    monitors = run_monitors(out, sim, say, figures, t0, stamp, resume=saved is not None)
+    # The DMPlex is not read by the time loop either, nor the set-up's freed temporaries.
     part.drop_plex()
     return_free_memory()
     if saved is not None:

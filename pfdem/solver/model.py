@@ -60,6 +60,11 @@ def cell_materials(scene: Scene, part: Partition) -> tuple[np.ndarray, np.ndarra
     return e, nu, rho
 
 
+def has_corner_nodes(scene: Scene) -> bool:
+    """A node per cell corner: the mesh has cohesive edges (intrinsic or extrinsic)."""
+    return scene.interfaces.model != "none"
+
+
 class Model:
     """Arrays and force passes of one rank; see the module docstring for the layout."""
 
@@ -67,8 +72,7 @@ class Model:
         self.scene, self.part = scene, part
         #: Seconds spent in the force kernels (the speed benchmark's split of a step).
         self.clock = {"bulk": 0.0, "cohesive": 0.0}
-        #: A node per cell corner: the mesh has cohesive edges (intrinsic or extrinsic).
-        self.corners = scene.interfaces.model != "none"
+        self.corners = has_corner_nodes(scene)
         #: Extrinsic edges: the corners of a vertex are one node until an edge there is cut.
         self.extrinsic = scene.interfaces.model == "extrinsic"
         self.corotational = scene.solver.kinematics == "corotational"
