@@ -258,9 +258,7 @@ def cmd_run(args: argparse.Namespace, petsc_args: list[str]) -> int:
         say(f"  {sim.raised_edges} cohesive edges use a penalty raised to K = t0^2 / G_min so that softening "
             "is possible")
     monitors = run_monitors(out, sim, say, figures, t0, stamp, resume=saved is not None)
-    # The DMPlex is not read by the time loop either, nor the set-up's freed temporaries.
-    part.drop_plex()
-    return_free_memory()
+    part.drop_plex()  # nor is the DMPlex (the free heap goes back at the loop's start: Simulation.run)
     if saved is not None:
         checkpoint.resume(tree, blocks, sim, monitors, out)
         say(f"  restarted from the checkpoint at t = {saved.t:.6g} s, step {saved.step}")

@@ -378,12 +378,13 @@ class Contact:
         # The surface layer: cells with a contact face and every cell sharing a vertex with one.
         layer = self._surface_layer(np.flatnonzero(self.mask))
         # Nothing of the old list is kept: it goes before the search, which would otherwise find
-        # the new one with the old one still held.
-        for name in PAIR_LIST:
+        # the new one with the old one still held (and so do the old layer's bins and moves).
+        for name in (*PAIR_LIST, "bins", "contact_nodes", "u_built", "u_last"):
             setattr(self, name, None)
         nodes, x, local = self._layer_positions(layer, u)
         key = search.candidate_keys(x, local.ravel(), local.ravel() // 3, np.arange(len(layer)), local, self.margin,
                                     layer, self.part.cell_id, self.part.owned, self.id_span)
+        del x, local
         a, b, self.pair_key = self._pairs_of_keys(key)
         del key  # 8 bytes per (node, cell) found, a few per pair: the rebuild's largest array
         for name, value in self._pair_data(a, b).items():

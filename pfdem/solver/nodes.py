@@ -31,7 +31,7 @@ class Nodes:
         owned_cells = np.flatnonzero(part.owned)
         if corners:
             self.cell_nodes = np.arange(3 * ncell).reshape(ncell, 3)
-            self.X = part.cell_xy.reshape(-1, 2).copy()
+            self.X = part.cell_xy.reshape(-1, 2)  # the partition's corners themselves (read only)
             #: The cells whose forces this rank computes, in the order it computes them.
             self.bulk_cells = owned_cells
             self.advanced = self.cell_nodes[owned_cells].ravel()

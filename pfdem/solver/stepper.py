@@ -32,7 +32,7 @@ from pfdem.errors import PfdemError
 from pfdem.laws import cohesive as law
 from pfdem.laws.loads import make_load
 from pfdem.parallel import stop_all_if_alone
-from pfdem.resources import peak_memory_mb, restart_peak_memory
+from pfdem.resources import peak_memory_mb, restart_peak_memory, return_free_memory
 from pfdem.solver import kernels, timestep
 from pfdem.solver.active import ActiveSet
 from pfdem.solver.contact import Contact
@@ -429,8 +429,10 @@ class Simulation:
         # The phases count the time loop only, as the stepping time does: the forces at t = 0
         # above (the bulk and edge passes' timers) are set-up.
         self.clock.update(dict.fromkeys(self.clock, 0.0))
-        # And so does the loop's peak memory: the set-up's is kept, and the peak starts over.
+        # And so does the loop's peak memory: the set-up's is kept, the free heap it leaves goes
+        # back to the system, and the peak starts over.
         self.setup_peak_mb = peak_memory_mb()
+        return_free_memory()
         self.loop_peak_known = restart_peak_memory()
         return loop
 
