@@ -53,6 +53,11 @@ def test_the_search_keys_each_candidate_by_its_cells_serial_ids_lower_first_and_
     assert 0 < len(keys) < len(i)  # some pairs have no owned cell; each found pair once per node
     assert np.array_equal(search.pair_keys(a, b, cell_id, owned, span), (lo * span + hi))
     assert np.array_equal(distinct_sorted(np.sort(keys)), np.unique(keys))
+    # And each key's cells come back from it: the lower serial id first.
+    order = np.argsort(cell_id)
+    ca, cb = search.cells_of_keys(np.unique(keys), span, cell_id[order], order)
+    assert np.array_equal(cell_id[ca].astype(np.int64) * span + cell_id[cb], np.unique(keys))
+    assert (cell_id[ca] < cell_id[cb]).all()
 
 
 def test_the_binned_layer_finds_the_pairs_of_new_cells_that_a_direct_search_finds():

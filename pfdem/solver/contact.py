@@ -194,6 +194,7 @@ class Contact:
         self._setup_parallel(part, comm)
         self.id_span = int(part.cell_id.max(initial=0)) + 1  # pair keys: id_a * span + id_b
         self.id_order = np.argsort(part.cell_id)  # local cells by serial id: a pair key's cells
+        self.sorted_id = part.cell_id[self.id_order]
         self.u_built = None  # the layer's nodes' u when their cells were searched
         self.u_last = None  # and at the last step's check
         self.layer = None  # the surface layer of the last build (sorted local cells)
@@ -345,26 +346,24 @@ class Contact:
     def _canonical_pairs(self, a, b):
         """Unordered pairs of local cells with an owned one, each once, the lower serial id first,
         sorted by their serial ids; and those sort keys."""
-        return self._pairs_of_keys(search.pair_keys(a, b, self.part.cell_id, self.part.owned, self.id_span))
+        key = search.pair_keys(a, b, self.part.cell_id, self.part.owned, self.id_span)
+        key.sort()
+        return self._pairs_of_keys(distinct_sorted(key))
 
     def _pairs_of_keys(self, key):
-        """The pairs of these keys (:func:`pfdem.solver.search.pair_key`, repeats allowed; the
-        array is sorted in place), each once, as by :meth:`_canonical_pairs`."""
-        key.sort()
-        key = distinct_sorted(key)
-        ids = np.divmod(key, self.id_span)
-        cell_id, order = self.part.cell_id, self.id_order
-        a, b = (order[np.searchsorted(cell_id, i, sorter=order)].astype(self.star_cell.dtype) for i in ids)
+        """The pairs (a, b, key) of these keys (:func:`pfdem.solver.search.pair_key`, distinct and
+        ascending), as :meth:`_canonical_pairs` gives them."""
+        a, b = search.cells_of_keys(key, self.id_span, self.sorted_id, self.id_order)
         return a, b, key
 
     def _pair_data(self, a, c):
         """Per pair: counted here, the cohesive edge joining it (-1 if none), kappa, trusted."""
         m = self.model
         key = self._cell_pair_key(a, c)
-        bond = np.full(len(key), -1, np.int64)
+        bond = np.full(len(key), -1, np.int32)  # an edge's index: 4 bytes a pair
         if len(self.bond_key):  # a rank may have no cohesive edge
             pos = np.minimum(np.searchsorted(self.bond_key, key), len(self.bond_key) - 1)
-            bond = np.where(self.bond_key[pos] == key, self.bond_order[pos], bond)
+            bond = np.where(self.bond_key[pos] == key, self.bond_order[pos], bond).astype(np.int32)
         # kappa = factor E / h^2 with h^2 the two cells' areas together (h^2 for two legs-h halves).
         kappa = self.factor * np.minimum(self.cell_E[a], self.cell_E[c]) / (m.area[a] + m.area[c])
         # Each pair is decided on its own, so it only needs both owners to hold both cells.
@@ -385,8 +384,9 @@ class Contact:
         key = search.candidate_keys(x, local.ravel(), local.ravel() // 3, np.arange(len(layer)), local, self.margin,
                                     layer, self.part.cell_id, self.part.owned, self.id_span)
         del x, local
+        key.sort()
+        key = distinct_sorted(key)  # the hits' keys go: 8 bytes a hit, a few a pair, the rebuild's largest array
         a, b, self.pair_key = self._pairs_of_keys(key)
-        del key  # 8 bytes per (node, cell) found, a few per pair: the rebuild's largest array
         for name, value in self._pair_data(a, b).items():
             setattr(self, name, value)
         self.layer = layer

@@ -52,7 +52,7 @@ def _box_bins(lo, hi, ids):
     for b in range(nx * ny):
         start[b + 1] += start[b]
     fill = start[:-1].copy()
-    members = np.empty(start[-1], np.int64)
+    members = np.empty(start[-1], ids.dtype)  # a layer's cells are int32: 4 bytes a bin entry
     for j in range(nc):
         for by in range(int((lo[j, 1] - y0) / size), int((hi[j, 1] - y0) / size) + 1):
             for bx in range(int((lo[j, 0] - x0) / size), int((hi[j, 0] - x0) / size) + 1):
@@ -142,6 +142,25 @@ def pair_keys(a: np.ndarray, b: np.ndarray, cell_id: np.ndarray, owned: np.ndarr
             keys[n] = key
             n += 1
     return keys[:n].copy()
+
+
+@njit(cache=True)
+def cells_of_keys(key: np.ndarray, span: int, sorted_id: np.ndarray,
+                  order: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The two local cells of each :func:`pair_key` (``key`` ascending): those with the serial ids
+    key // span and key % span, found in ``sorted_id`` (the local cells' serial ids, ascending;
+    ``order[k]``: the local cell of ``sorted_id[k]``). The first ids ascend with the keys and are
+    met in one pass; the second are found by binary search. Every id must be a local cell's."""
+    a = np.empty(len(key), np.int32)
+    b = np.empty(len(key), np.int32)
+    p = 0
+    for k in range(len(key)):
+        ia, ib = key[k] // span, key[k] % span
+        while sorted_id[p] < ia:
+            p += 1
+        a[k] = order[p]
+        b[k] = order[np.searchsorted(sorted_id, ib)]
+    return a, b
 
 
 @njit(cache=True)
@@ -248,7 +267,7 @@ def _bin_layer(X, u, cell_nodes, layer, grow):
     cells listed by their local number, nodes as 3 c + i (corner i of cell c) in the bin of
     their place."""
     if len(layer) == 0:
-        empty = np.zeros(0, np.int64)
+        empty = np.zeros(0, layer.dtype)
         return np.zeros(2), 1.0, np.ones(2, np.int64), np.zeros(2, np.int64), empty, np.zeros(2, np.int64), empty
     lo = np.empty((len(layer), 2))
     hi = np.empty((len(layer), 2))
@@ -269,7 +288,7 @@ def _bin_layer(X, u, cell_nodes, layer, grow):
     for b in range(nx * ny):
         node_start[b + 1] += node_start[b]
     fill = node_start[:-1].copy()
-    node_members = np.empty(3 * len(layer), np.int64)
+    node_members = np.empty(3 * len(layer), layer.dtype)
     for k in range(3 * len(layer)):
         b = node_bin[k]
         node_members[fill[b]] = 3 * layer[k // 3] + k % 3
