@@ -62,7 +62,7 @@ def _box_bins(lo, hi, ids):
 
 
 @njit(cache=True)
-def pair_key(ca, cb, cell_id, owned, span) -> int:
+def pair_key(ca: int, cb: int, cell_id: np.ndarray, owned: np.ndarray, span: int) -> int:
     """The key of the unordered pair of local cells (ca, cb): i_lo span + i_hi of their serial
     ids, the lower first (a list sorted by keys is in serial order, alike on every rank), or -1
     when this rank owns neither cell."""
