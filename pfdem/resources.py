@@ -34,11 +34,12 @@ def restart_peak_memory() -> bool:
 def return_free_memory() -> None:
     """Give the free pages of the C heap back to the system (glibc's ``malloc_trim(0)``): the
     meshing's and set-up's temporaries, freed but still resident, would otherwise stay in the
-    run's memory. Nothing is done where the C library has no such call."""
+    run's memory. Nothing is done where the C library has no such call. The call is looked up
+    among the symbols the process has loaded (no ``ctypes.util.find_library``, which would start
+    a subprocess from inside an MPI rank)."""
     import ctypes
-    import ctypes.util
 
     try:
-        ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6").malloc_trim(0)
+        ctypes.CDLL(None).malloc_trim(0)
     except (OSError, AttributeError):
         pass
